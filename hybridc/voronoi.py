@@ -14,7 +14,6 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-from scipy.optimize import linprog
 
 from hybridc.ir.model import Partition
 
@@ -67,6 +66,8 @@ def bisector_halfspaces(p: Partition, i: int) -> list[HalfSpace]:
 
 def _lp_max(c: np.ndarray, A: np.ndarray, b: np.ndarray, bounds) -> float | None:
     """max c.z subject to A z <= b and the box; None when infeasible."""
+    from scipy.optimize import linprog  # imported when needed: it costs 0.4 s of every CLI start
+
     res = linprog(-c, A_ub=A if len(A) else None, b_ub=b if len(b) else None, bounds=bounds, method="highs")
     if res.status == 2:
         return None
@@ -110,6 +111,8 @@ def neighbours(p: Partition, cell: str) -> list[str]:
     cell has positive (n-1)-dimensional area when a point on it keeps every other
     constraint strictly slack by some t > 0: one LP maximising t.
     """
+    from scipy.optimize import linprog
+
     hs, nonempty = cell_halfspaces(p, cell)
     if not nonempty:
         return []

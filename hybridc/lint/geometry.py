@@ -26,8 +26,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import sparse
-from scipy.optimize import linprog
 
 MARGIN = 1e-6  # "strictly": this much slack, as a distance
 TOL = 1e-9     # two normalised rows with coefficients this close are the same row
@@ -132,6 +130,8 @@ def _columns(P: Poly, extra: np.ndarray | None = None) -> np.ndarray:
 
 
 def _linprog(c, A, b, lb, ub):
+    from scipy.optimize import linprog  # here, not at the top: scipy.optimize costs 0.4 s of every CLI start
+
     STATS.solved += 1
     return linprog(c, A_ub=A if A.shape[0] else None, b_ub=b if len(b) else None,
                    bounds=np.c_[lb, ub], method="highs")
@@ -145,6 +145,8 @@ def _blocks(problems: list[tuple]) -> list[np.ndarray | None]:
     Problems go CHUNK at a time; when a joint solve fails, each block is solved alone,
     which tells the failing block apart from the others.
     """
+    from scipy import sparse
+
     out: list = []
     for start in range(0, len(problems), CHUNK):
         chunk = problems[start:start + CHUNK]
