@@ -108,6 +108,7 @@ class Outcome:
     steps: int = 0
     min_margin: float = float("inf")
     jump_bound_hit: int = 0
+    jump_bound_cycle: tuple[list[str], int] | None = None   # the first such path's repeating locations, repeats
     horizon_cuts: int = 0       # flowpipes or successors cut by the horizon (none: a fixpoint, for all time)
     time_reached: float = 0.0
     over_budget: bool = False
@@ -451,6 +452,8 @@ class Explorer:
         depth = s.depth + 1
         if depth > p.max_jumps:
             self.out.jump_bound_hit += 1
+            if self.out.jump_bound_cycle is None:
+                self.out.jump_bound_cycle = self._cycle(s, e.target)
             return
         tinv = td.loc.inv
         Q = self.poly(np.vstack([Dt, tinv.G]), np.concatenate([sigma, tinv.g]), td.T.box(sigma),
@@ -466,6 +469,21 @@ class Explorer:
             hi_i, lo_i = td.tau_rows
             t_lo, t_hi = max(t_lo, float(-sigma[lo_i])), min(t_hi, float(sigma[hi_i]))
         self._add(SymState(len(self.out.states), e.target, Q, sigma, t_lo, t_hi, depth, s.id, e, (t_lo, t_hi)))
+
+    def _cycle(self, s: SymState, target: int) -> tuple[list[str], int] | None:
+        """The locations a path at the jump bound repeats at its end (the shortest period, up to 12), and how
+        often: what a user needs to find the chattering boundary."""
+        seq = [target]
+        while s is not None:
+            seq.append(s.loc)
+            s = self.out.states[s.parent] if s.parent is not None else None
+        for period in range(1, 13):
+            repeats = 1
+            while (repeats + 1) * period <= len(seq) and seq[repeats * period:(repeats + 1) * period] == seq[:period]:
+                repeats += 1
+            if repeats >= 3:
+                return [self.p.locs[k].name for k in reversed(seq[:period])], repeats
+        return None
 
     def _add(self, s: SymState) -> None:
         entries = self.store.setdefault(s.loc, [])

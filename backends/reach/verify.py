@@ -178,9 +178,16 @@ def verify(net: Network, settings: Settings | None = None, options: VerifyOption
         result.reason = "interrupted (Ctrl-C)"
         result.warnings.append(D.Diagnostic(C.INTERRUPTED, "verification interrupted; the verdict is UNKNOWN"))
     if result.verdict == UNKNOWN and result.outcome is not None and result.outcome.jump_bound_hit:
-        result.warnings.append(D.Diagnostic(C.JUMP_BOUND, f"{result.outcome.jump_bound_hit} path(s) reached the "
-                                            f"jump bound {problem.max_jumps}", None,
-                                            "raise max_jumps, or look for sliding / Zeno behaviour at a boundary"))
+        message = f"{result.outcome.jump_bound_hit} path(s) reached the jump bound {problem.max_jumps}"
+        hint = "raise max_jumps, or look for sliding / Zeno behaviour at a boundary"
+        if result.outcome.jump_bound_cycle:
+            names, repeats = result.outcome.jump_bound_cycle
+            loop = " -> ".join(names + names[:1])
+            message += f"; the first one ends in {repeats} rounds of {loop}"
+            hint = ("both guards of that loop hold on a shared boundary, so sets are handed round it at zero dwell, "
+                    "and each round's certified bounds lie a rounding error (or a step of flow) outside the last: "
+                    "no round is contained; separate the guards (hysteresis) or raise max_jumps")
+        result.warnings.append(D.Diagnostic(C.JUMP_BOUND, message, None, hint))
     if result.verdict == UNKNOWN and result.attempts and result.attempts[-1].status == "alarm":
         tried = ", ".join(f"step {a.step:g} / {a.directions} / cluster {a.cluster}" for a in result.attempts)
         result.warnings.append(D.Diagnostic(C.UNKNOWN, f"the over-approximation meets the forbidden set and no "
