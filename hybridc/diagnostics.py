@@ -9,13 +9,13 @@ errors.  Only the CLI renders diagnostics; every other layer returns or raises t
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from enum import Enum
 
 from hybridc.source import Span
 
 
-class Severity(str, Enum):
+class Severity(str, Enum):  # noqa: UP042 (str() of a member must stay 'Name.MEMBER', as before)
     ERROR = "error"
     WARNING = "warning"
     INFO = "info"

@@ -9,10 +9,11 @@ linear constraints instead (see hybridc.ir.model).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
-from typing import Callable, Iterator, Union
 
 from hybridc.source import Span
+
 
 def _span_field():
     return field(default=None, compare=False, repr=False)
@@ -32,26 +33,26 @@ class Name:
 
 @dataclass(frozen=True)
 class Neg:
-    arg: "Expr"
+    arg: Expr
     span: Span | None = _span_field()
 
 
 @dataclass(frozen=True)
 class Bin:
     op: str  # one of + - * / ^
-    left: "Expr"
-    right: "Expr"
+    left: Expr
+    right: Expr
     span: Span | None = _span_field()
 
 
 @dataclass(frozen=True)
 class Call:
     fn: str
-    args: tuple["Expr", ...]
+    args: tuple[Expr, ...]
     span: Span | None = _span_field()
 
 
-Expr = Union[Num, Name, Neg, Bin, Call]
+Expr = Num | Name | Neg | Bin | Call
 
 
 # Formulas (AST only).
@@ -66,19 +67,19 @@ class Chain:
 
 @dataclass(frozen=True)
 class And:
-    items: tuple["Formula", ...]
+    items: tuple[Formula, ...]
     span: Span | None = _span_field()
 
 
 @dataclass(frozen=True)
 class Or:
-    items: tuple["Formula", ...]
+    items: tuple[Formula, ...]
     span: Span | None = _span_field()
 
 
 @dataclass(frozen=True)
 class Not:
-    item: "Formula"
+    item: Formula
     span: Span | None = _span_field()
 
 
@@ -95,7 +96,7 @@ class BoolConst:
     span: Span | None = _span_field()
 
 
-Formula = Union[Chain, And, Or, Not, InCell, BoolConst, Name]
+Formula = Chain | And | Or | Not | InCell | BoolConst | Name
 
 FUNCTIONS: dict[str, Callable[..., float]] = {
     "sin": math.sin, "cos": math.cos, "tan": math.tan, "exp": math.exp, "log": math.log,

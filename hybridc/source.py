@@ -26,7 +26,7 @@ class SourceFile:
         object.__setattr__(self, "_line_starts", starts)
 
     @classmethod
-    def read(cls, path: str | Path) -> "SourceFile":
+    def read(cls, path: str | Path) -> SourceFile:
         """Read a UTF-8 file; raises UnicodeDecodeError / OSError for the caller to report."""
         data = Path(path).read_bytes()
         return cls(str(path), data.decode("utf-8"))
@@ -68,7 +68,7 @@ class Span:
     def end_line_col(self) -> tuple[int, int]:
         return self.file.line_col(self.end)
 
-    def cover(self, other: "Span | None") -> "Span":
+    def cover(self, other: Span | None) -> Span:
         if other is None or other.file is not self.file:
             return self
         return Span(self.file, min(self.start, other.start), max(self.end, other.end))

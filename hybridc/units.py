@@ -15,19 +15,19 @@ class Unit:
     powers: tuple[tuple[str, int], ...]  # sorted by base name, no zero powers
 
     @staticmethod
-    def of(factors) -> "Unit":
+    def of(factors) -> Unit:
         acc: dict[str, int] = {}
         for base, p in factors:
             acc[base] = acc.get(base, 0) + p
         return Unit(tuple(sorted((b, p) for b, p in acc.items() if p)))
 
-    def __mul__(self, other: "Unit") -> "Unit":
+    def __mul__(self, other: Unit) -> Unit:
         return Unit.of(self.powers + other.powers)
 
-    def __truediv__(self, other: "Unit") -> "Unit":
+    def __truediv__(self, other: Unit) -> Unit:
         return Unit.of(self.powers + tuple((b, -p) for b, p in other.powers))
 
-    def __pow__(self, n: int) -> "Unit":
+    def __pow__(self, n: int) -> Unit:
         return Unit.of((b, p * n) for b, p in self.powers)
 
     def __str__(self) -> str:

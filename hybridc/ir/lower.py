@@ -18,8 +18,20 @@ from pydantic import ValidationError
 from hybridc import diagnostics as D
 from hybridc import expr as E
 from hybridc.ir.model import (
-    ANALYSIS_KEYS, FALSE, TRUE, Analysis, CellRef, Constraint, Location, Param, Partition, Predicate, StateSet,
-    Transition, Variable, VarKind,
+    ANALYSIS_KEYS,
+    FALSE,
+    TRUE,
+    Analysis,
+    CellRef,
+    Constraint,
+    Location,
+    Param,
+    Partition,
+    Predicate,
+    StateSet,
+    Transition,
+    Variable,
+    VarKind,
 )
 from hybridc.ir.network import Automaton, Network, ParamCycle, evaluate_params
 from hybridc.source import Span
@@ -328,7 +340,8 @@ class Lowerer:
                 if it.name in a.graph:
                     self.ctx.diags.append(D.Diagnostic(
                         D.DUPLICATE, f"location '{it.name}' is defined twice in '{aut.name}'", it.span,
-                        "rename one of them", (D.Note("first defined here", self.smap.get("location", aut.name, it.name)),)))
+                        "rename one of them",
+                        (D.Note("first defined here", self.smap.get("location", aut.name, it.name)),)))
                     continue
                 a.add_location(self._location(a, it))
         for it in aut.items:

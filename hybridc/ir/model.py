@@ -31,7 +31,7 @@ class _Part(BaseModel):
     model_config = ConfigDict(frozen=True, arbitrary_types_allowed=True, extra="forbid")
 
 
-class VarKind(str, Enum):
+class VarKind(str, Enum):  # noqa: UP042 (str() of a member must stay 'Name.MEMBER', as before)
     STATE = "state"
     CLOCK = "clock"
     INPUT = "input"
@@ -54,7 +54,7 @@ class Variable(_Part):
         return v
 
     @model_validator(mode="after")
-    def _both_bounds(self) -> "Variable":
+    def _both_bounds(self) -> Variable:
         if (self.lo is None) != (self.hi is None):
             raise ValueError(f"{self.name}: give both bounds or none (the language writes `in [lo, hi]`)")
         return self
@@ -92,7 +92,7 @@ class Predicate(_Part):
     def is_true(self) -> bool:
         return not self.constraints and not self.cells
 
-    def __and__(self, other: "Predicate") -> "Predicate":
+    def __and__(self, other: Predicate) -> Predicate:
         return Predicate(constraints=self.constraints + other.constraints, cells=self.cells + other.cells)
 
 
@@ -131,7 +131,7 @@ class Partition(_Part):
     cells: tuple[tuple[str, tuple[float, ...]], ...]
 
     @model_validator(mode="after")
-    def _shapes(self) -> "Partition":
+    def _shapes(self) -> Partition:
         n = len(self.features)
         if n == 0:
             raise ValueError("a partition needs at least one feature")
@@ -175,7 +175,7 @@ class Analysis(_Part):
     abs_err: float | None = None
 
     @model_validator(mode="after")
-    def _positive(self) -> "Analysis":
+    def _positive(self) -> Analysis:
         for key in ("horizon", "step", "rel_err", "abs_err"):
             v = getattr(self, key)
             if v is not None and not (math.isfinite(v) and v > 0):

@@ -8,9 +8,9 @@ IR paths, beside the IR, so IR equality is semantic.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Iterator
 
 import networkx as nx
 
@@ -86,7 +86,7 @@ class Automaton:
         return (f"Automaton({self.name!r}, {len(self.graph)} locations, "
                 f"{self.graph.number_of_edges()} transitions)")
 
-    def copy(self, name: str | None = None) -> "Automaton":
+    def copy(self, name: str | None = None) -> Automaton:
         a = Automaton(name or self.name, self.variables, self.labels)
         a.graph = self.graph.copy()
         a._next_id = self._next_id
@@ -166,7 +166,7 @@ class Network:
         self.__dict__.pop("param_values", None)
         self.__dict__.pop("_features", None)
 
-    def copy(self) -> "Network":
+    def copy(self) -> Network:
         return Network(self.name, dict(self.params), {k: dict(v) for k, v in self.scenarios.items()},
                        dict(self.partitions), {k: a.copy() for k, a in self.automata.items()},
                        self.initial, self.forbidden, self.analysis, SourceMap(dict(self.source_map.spans)))

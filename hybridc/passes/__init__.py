@@ -6,7 +6,7 @@ written-down invariant (hybridc.ir.validate) breaks.
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 from hybridc import diagnostics as D
 from hybridc.ir.network import Network

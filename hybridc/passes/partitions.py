@@ -68,7 +68,7 @@ def lower_partitions(net: Network) -> Network:
         for loc in a.locations:
             if loc.invariant.cells:
                 a.replace_location(loc.model_copy(update={"invariant": lower_predicate(out, loc.invariant, cache)}))
-        for _, _, key, data in a.graph.edges(keys=True, data=True):
+        for _, _, data in a.graph.edges(data=True):
             tr = data["transition"]
             if tr.guard.cells:
                 data["transition"] = tr.model_copy(update={"guard": lower_predicate(out, tr.guard, cache)})

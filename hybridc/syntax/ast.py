@@ -7,10 +7,10 @@ beside the tree (Module.comments) so the formatter never loses one.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Union
 
 from hybridc.expr import Expr, Formula
 from hybridc.source import Span
+
 
 def _span_field():
     return field(default=None, compare=False, repr=False)
@@ -68,7 +68,7 @@ class FlowUse:
     span: Span | None = _span_field()
 
 
-FlowItem = Union[FlowEq, FlowUse]
+FlowItem = FlowEq | FlowUse
 
 
 @dataclass(frozen=True)
@@ -173,7 +173,7 @@ class Doc:
     span: Span | None = _span_field()
 
 
-AutItem = Union[VarDecl, LabelDecl, Location, Transition, Doc]
+AutItem = VarDecl | LabelDecl | Location | Transition | Doc
 
 
 @dataclass(frozen=True)
@@ -218,7 +218,7 @@ class Analysis:
     span: Span | None = _span_field()
 
 
-Item = Union[Import, Param, Scenario, Template, Region, Partition, Automaton, System, SetDecl, Analysis, Doc]
+Item = Import | Param | Scenario | Template | Region | Partition | Automaton | System | SetDecl | Analysis | Doc
 
 
 @dataclass(frozen=True)
