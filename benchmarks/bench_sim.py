@@ -13,8 +13,9 @@ Reported (the issue's targets in brackets):
 3. a batch of N runs from the initial set with random leader inputs on 2 worker processes
    (10,000 in < 60 s): vectorised (the default), one by one (the first 2,000 runs, extrapolated),
    and solve_ivp (the first 200, extrapolated).
-Timings are CPU medians of repeated runs in this process (the batch: wall clock).  BLAS threads
-compete with the worker processes, so set OPENBLAS_NUM_THREADS=1 (done below, before numpy loads).
+Timings are CPU medians of repeated runs in this process, the two integrators' repetitions
+interleaved (the batch: wall clock).  BLAS threads compete with the worker processes, so set
+OPENBLAS_NUM_THREADS=1 (done below, before numpy loads).
 """
 
 from __future__ import annotations
@@ -49,6 +50,23 @@ def cpu_median(fn, repeat: int) -> tuple[float, object]:
     return statistics.median(times), out
 
 
+def side_by_side(fa, fb, repeat_a: int, repeat_b: int) -> tuple[tuple[float, object], tuple[float, object]]:
+    """CPU medians of two functions, their repetitions interleaved (b after every few a's), so
+    that a change in the machine's load affects both alike."""
+    ta, tb, out_a, out_b = [], [], None, None
+    every = max(1, repeat_a // repeat_b)
+    for i in range(max(repeat_a, repeat_b * every)):
+        if i < repeat_a:
+            t0 = time.process_time()
+            out_a = fa()
+            ta.append(time.process_time() - t0)
+        if i % every == 0 and len(tb) < repeat_b:
+            t0 = time.process_time()
+            out_b = fb()
+            tb.append(time.process_time() - t0)
+    return (statistics.median(ta), out_a), (statistics.median(tb), out_b)
+
+
 def max_rel_diff(a, b) -> float:
     ga, gb = a.grid_rows(), b.grid_rows()
     n = min(len(ga), len(gb))
@@ -65,9 +83,10 @@ def single_runs(sm, repeat: int, label: str = MODEL.name) -> None:
           f"{'event dt':>10}")
     for spec in (None, "brake:at=5", "random:seed=3,dwell=2"):
         inputs = {"a_l": spec} if spec else None
-        te, a = cpu_median(lambda inputs=inputs: simulate(sm, horizon=60, inputs=inputs), repeat)
-        ti, b = cpu_median(lambda inputs=inputs: simulate(sm, horizon=60, inputs=inputs, integrator="ivp"),
-                           max(3, repeat // 5))
+        (te, a), (ti, b) = side_by_side(lambda inputs=inputs: simulate(sm, horizon=60, inputs=inputs),
+                                        lambda inputs=inputs: simulate(sm, horizon=60, inputs=inputs,
+                                                                       integrator="ivp"),
+                                        repeat, max(3, repeat // 5))
         dt = max((abs(x.time - y.time) for x, y in zip(a.events, b.events, strict=True)), default=0.0)
         same = [e.name for e in a.events] == [e.name for e in b.events]
         print(f"   {spec or 'default (a_l = 0)':<22}{te * 1e3:>8.2f}ms{ti * 1e3:>10.2f}ms{ti / te:>7.1f}x"

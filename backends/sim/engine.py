@@ -28,13 +28,14 @@ from scipy.integrate import solve_ivp
 from scipy.linalg import expm, matrix_balance
 
 from hybridc.backends.sim.events import (
+    _JF,
     K,
     first_all,
     first_root,
     lower_bounds,
     lower_bounds_and_tails,
     lower_bounds_many_and_tails,
-    scaled_lower_bound,
+    scaled_lower_bounds,
 )
 from hybridc.backends.sim.model import Row
 
@@ -99,6 +100,10 @@ class AffineFlow:
         self.still = np.flatnonzero(~M.any(axis=1))
         self.phi[self.still] = np.eye(M.shape[0])[self.still]
         self._stacks: dict[int, tuple] = {}
+        # per-step constants of the whole scan step
+        self.dinv = (1.0 / d).tolist()
+        self._trunc_full = self._trunc(self.h) if math.isfinite(self.h) else (0.0, 0.0)
+        self._hp_full = self.h ** _JF[3:] if math.isfinite(self.h) else None
 
     def _trunc(self, h: float) -> tuple[float, float]:
         """Tail factors: |remainder| <= factor * ||w D||_1 ||D^-1 z||_inf, for the value and its derivative.
@@ -144,17 +149,20 @@ class AffineFlow:
             sth = sig * (st.theta(watches) if theta is None else theta)
         out = Advance(t_stop, z0, [])
         t, z = t0, z0
+        dinv = self.dinv
         while t < t_stop:
             h = min(self.h, t_stop - t)
             best, hits = math.inf, []
             if W is not None:
                 C = (WP @ z).reshape(-1, K + 1)              # (rows, K+1): p_i(s) = sum_j C_ij s^j
                 C[:, 0] -= sth
-                f, df = self._trunc(h)
-                zn = float(np.max(np.abs(z / self.d)))
+                f, df = self._trunc_full if h == self.h else self._trunc(h)
+                zn = max(abs(x * y) for x, y in zip(z.tolist(), dinv, strict=True))  # ||D^-1 z||_inf
                 trunc, dtrunc = wn * (zn * f), wn * (zn * df)
-                lb, cubic = lower_bounds_and_tails(C, h, trunc)
-                best, hits = _scan(st, watches, _candidates(st, lb > st.thr), C, lb, h, trunc, dtrunc, cubic)
+                lb, cubic = lower_bounds_and_tails(C, h, trunc, self._hp_full if h == self.h else None)
+                cand = _candidates(st, (lb > st.thr).tolist())
+                if cand:
+                    best, hits = _scan(st, watches, cand, C, lb, h, trunc, dtrunc, cubic)
             end = best if hits else h
             V = None
             if hits or len(grid) and grid[-1] >= t:
@@ -247,14 +255,16 @@ class AffineFlow:
         return f, f * (K + 1) / h * (1.0 + self.norm * h)
 
 
-def _candidates(st: Stack, excl: np.ndarray) -> list[int]:
+def _candidates(st: Stack, excl: list[bool]) -> list[int]:
     """Watches not ruled out on the interval: an "all" watch is ruled out if one of its rows stays
-    above its slack, an "any" watch if every row stays positive (`excl`: the rows that do)."""
-    if len(st.spans) > 1:
-        some = np.logical_or.reduceat(excl, st.starts)
-        every = np.logical_and.reduceat(excl, st.starts)
-        return np.flatnonzero(np.where(st.is_all, ~some, ~every)).tolist()
-    return [] if (excl.any() if st.is_all[0] else excl.all()) else [0]
+    above its slack, an "any" watch if every row stays positive (`excl`: the rows that do).
+    Plain lists: a few watches of a few rows each, where numpy's per-call cost dominates."""
+    out = []
+    for k, (i0, i1) in enumerate(st.spans):
+        ex = excl[i0:i1]
+        if not (any(ex) if st.is_all_l[k] else all(ex)):
+            out.append(k)
+    return out
 
 
 def _scan(st: Stack, watches: list[Watch], cand: list[int], C: np.ndarray, lb: np.ndarray, h: float,
@@ -265,27 +275,45 @@ def _scan(st: Stack, watches: list[Watch], cand: list[int], C: np.ndarray, lb: n
     handful of numbers costs more than the arithmetic).  `cubic`: the rows' cubic tails on [0, h]
     (events.lower_bounds_and_tails), for an O(1) bound on a shorter interval before the full one."""
     best, found = math.inf, []
+    if len(cand) > 1:  # the likeliest first firing first: the others are then bounded on a shorter interval
+        est = _estimates(C, st.thr, h)
+        cand = sorted(cand, key=lambda k: max(est[slice(*st.spans[k])]) if st.is_all_l[k]
+                      else min(est[slice(*st.spans[k])]))
+    lb_at, lb_hi = h, None  # the rows' lower bounds on [0, lb_at], computed when first needed
+    trl, dtrl = trunc.tolist(), dtrunc.tolist()
+    lbl = None
     for k in cand:
         i0, i1 = st.spans[k]
         hi = min(h, best + SIMULTANEOUS)
         Ck = C[i0:i1]
-        trk = trunc[i0:i1].tolist()
-        if hi < 0.5 * h:  # an earlier watch fires well before h: bound this one again on [0, hi]
-            if cubic is not None:  # O(1) per row, from the tails on [0, h]
-                r3 = (hi / h) ** 3
-                lbk = [scaled_lower_bound(q0, q1, q2, hi, r3 * cu, tr) for (q0, q1, q2), cu, tr
-                       in zip(Ck[:, :3].tolist(), cubic[i0:i1].tolist(), trk, strict=True)]
-            else:
-                lbk = lower_bounds(Ck, hi, trunc[i0:i1]).tolist()
-            if _excluded(st.is_all[k], lbk, st.thr_l[i0:i1]):
+        trk = trl[i0:i1]
+        if hi < 0.9 * h:  # an earlier watch fires before h: bound this one again on [0, hi]
+            if lb_at != hi:  # O(1) per row, from the tails on [0, h]
+                lb_hi = (scaled_lower_bounds(C, hi, h, cubic, trunc) if cubic is not None
+                         else lower_bounds(C, hi, trunc)).tolist()
+                lb_at = hi
+            lbk = lb_hi[i0:i1]
+            if _excluded(st.is_all_l[k], lbk, st.thr_l[i0:i1]):
                 continue
         else:
-            lbk = lb[i0:i1].tolist()
-        s = _first(watches[k].kind, Ck, lbk, hi, trk, dtrunc[i0:i1].tolist(), st.slack_l[i0:i1])
+            if lbl is None:
+                lbl = lb.tolist()
+            lbk = lbl[i0:i1]
+        s = _first(watches[k].kind, Ck, lbk, hi, trk, dtrl[i0:i1], st.slack_l[i0:i1])
         if s is not None:
             found.append((s, k))
             best = min(best, s)
     return best, [k for s, k in found if s <= best + SIMULTANEOUS]
+
+
+def _estimates(C: np.ndarray, thr: np.ndarray, h: float) -> list[float]:
+    """A guess per row (only for the order of the search, never for a decision) of when it reaches
+    its threshold: its linear extrapolation (0 if it is there, h + the distance if it moves away).
+    An "all" watch waits for its latest row, an "any" watch for its earliest."""
+    q0, q1 = C[:, 0] - thr, C[:, 1]
+    down = q1 < 0.0
+    est = np.where(down, q0 / np.where(down, -q1, 1.0), h + q0)
+    return np.where(q0 <= 0.0, 0.0, est).tolist()
 
 
 def _excluded(is_all: bool, lb: list[float], thr: list[float]) -> bool:
@@ -331,13 +359,18 @@ def _first(kind: str, C: np.ndarray, lb: list[float], hi: float, trunc: list[flo
             return None
         # rows nearest to staying above their slack first: the likeliest to have no root (then the
         # conjunction has none) or the latest one (which is where it can first hold)
-        return first_all(C, 0.0, hi, trunc, dtrunc, slack, sorted(rows, key=lambda i: -lb[i]))
+        return first_all(C, 0.0, hi, trunc, dtrunc, slack, first_by=lb)
     cand = [i for i in rows if lb[i] <= 0.0]
-    if any(C[i, 0] <= 0.0 for i in cand):
+    if len(cand) > 1:
+        # the likeliest to cross first (a linear extrapolation) first, which shortens the others' search
+        q = C[:, :2].tolist()
+        if any(q[i][0] <= 0.0 for i in cand):
+            return 0.0
+        cand.sort(key=lambda i: q[i][0] / -q[i][1] if q[i][1] < 0.0 else hi + q[i][0])
+    elif cand and C[cand[0], 0] <= 0.0:
         return 0.0
     best = None
-    # the deepest rows first: the likeliest to cross first, which shortens the others' search
-    for i in sorted(cand, key=lb.__getitem__):
+    for i in cand:
         r = first_root(C[i], 0.0, hi if best is None else best, trunc[i], dtrunc[i])
         if r is not None and (best is None or r < best):
             best = r
@@ -348,27 +381,44 @@ class Stack:
     """The rows of some watches stacked into one matrix (reusable while the watches are)."""
 
     def __init__(self, watches: list[Watch]):
-        self.W = self.sig = self.slack = self.wn = None
+        self.W = self.sig = self.slack = self.wn = self.keep = None
         self.spans: list[tuple[int, int]] = []
         if not watches:
             return
         if any(w.W is None for w in watches):
             raise ValueError("an affine flow needs affine watches")
-        self.W = np.vstack([w.W for w in watches])
-        self.sig = np.concatenate([np.full(len(w.rows), w.sigma) for w in watches])
-        self.slack = np.concatenate([w.slack for w in watches])
+        # A row that repeats within a watch (a guard and the target's invariant often share one) is
+        # kept once: the same w, tolerance and threshold give the same polynomial and the same root.
+        # (The run loop derives every threshold from the row, so repeats stay equal when it resets them.)
+        keep, i = [], 0
+        for w in watches:
+            seen = set()
+            start = len(keep)
+            for j, r in enumerate(w.rows):
+                key = (w.W[j].tobytes(), float(w.theta[j]), float(w.slack[j]), r.tol, r.strict)
+                if key not in seen:
+                    seen.add(key)
+                    keep.append(i + j)
+            self.spans.append((start, len(keep)))
+            i += len(w.rows)
+        self.keep = np.array(keep) if len(keep) < i else None  # None: nothing repeats
+        sel = slice(None) if self.keep is None else self.keep
+        self.W = np.vstack([w.W for w in watches])[sel]
+        self.sig = np.concatenate([np.full(len(w.rows), w.sigma) for w in watches])[sel]
+        self.slack = np.concatenate([w.slack for w in watches])[sel]
         self.wn = np.sum(np.abs(self.W), axis=1)
         self.is_all = np.array([w.kind == "all" for w in watches])
-        self.thr = np.concatenate([w.slack if w.kind == "all" else np.zeros(len(w.rows)) for w in watches])
-        i = 0
-        for w in watches:
-            self.spans.append((i, i + len(w.rows)))
-            i += len(w.rows)
+        self.thr = np.concatenate([w.slack if w.kind == "all" else np.zeros(len(w.rows)) for w in watches])[sel]
         self.starts = np.array([a for a, _ in self.spans])
         self.thr_l, self.slack_l = self.thr.tolist(), self.slack.tolist()  # for the per-watch decisions
+        self.is_all_l = self.is_all.tolist()
 
     def theta(self, watches: list[Watch]) -> np.ndarray | None:
-        return np.concatenate([w.theta for w in watches]) if watches else None
+        """The thresholds of the stacked rows, read from the watches now."""
+        if not watches:
+            return None
+        th = np.concatenate([w.theta for w in watches])
+        return th if self.keep is None else th[self.keep]
 
 
 _POW = np.arange(K + 1, dtype=float)  # float exponents: faster than integer ones
@@ -382,9 +432,13 @@ def _samples(out: Advance, grid: np.ndarray, t0: float, t1: float, V: np.ndarray
     """Grid samples in [t0, t1) from the scan interval's polynomial."""
     i0, i1 = np.searchsorted(grid, (t0, t1), side="left").tolist()
     if i1 > i0:
-        s = grid[i0:i1] - t0
+        # powers s^j by repeated multiplication (one accumulate beats a power per entry)
+        S = np.empty((i1 - i0, K + 1))
+        S[:, 0] = 1.0
+        S[:, 1:] = (grid[i0:i1] - t0)[:, None]
+        np.multiply.accumulate(S, axis=1, out=S)
         out.sample_t.append(grid[i0:i1])
-        out.sample_z.append((s[:, None] ** _POW) @ V)
+        out.sample_z.append(S @ V)
 
 
 class IvpFlow:

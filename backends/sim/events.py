@@ -23,6 +23,10 @@ steps (to 1e-14 s, returning the bracket's end where p <= 0 holds); one on which
 has none; any other is halved.  The bounds shrink like d^3, so subdivision stops after a few
 levels except at a tangency, where it stops at d = 1e-11 s (a dip that short is at most
 ~1e-22 deep: far below the 1e-9 tolerance every constraint is tested with).
+
+A row with no tail and degree <= 2 (a kinematic chain in a location whose flow is nilpotent)
+is decided from its values at the ends and the vertex and solved in closed form, with the same
+guarantee (`_first_root_quadratic`); what the values cannot decide goes to the search above.
 """
 
 from __future__ import annotations
@@ -93,17 +97,34 @@ def lower_bounds(C: np.ndarray, h: float, trunc: np.ndarray) -> np.ndarray:
     return lower_bounds_and_tails(C, h, trunc)[0]
 
 
-def lower_bounds_and_tails(C: np.ndarray, h: float, trunc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """`lower_bounds` and each row's cubic tail sum_{j>=3} |c_j| h^j (see `scaled_lower_bound`)."""
-    cubic = np.abs(C[:, 3:]) @ (h ** _JF[3:])
+def lower_bounds_and_tails(C: np.ndarray, h: float, trunc: np.ndarray,
+                           hp: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """`lower_bounds` and each row's cubic tail sum_{j>=3} |c_j| h^j (see `scaled_lower_bound`).
+    `hp`: h^j for j = 3..K, when the caller has it."""
+    cubic = np.abs(C[:, 3:]) @ (h ** _JF[3:] if hp is None else hp)
+    return C[:, 0] + _quad_lower(C, h) - cubic - trunc, cubic
+
+
+def scaled_lower_bounds(C: np.ndarray, d: float, h: float, cubic: np.ndarray, trunc: np.ndarray) -> np.ndarray:
+    """Lower bounds of every row of C on [0, d] from its cubic tail on [0, h] (d <= h), as in
+    `scaled_lower_bound` but with min(0, q1 d) + min(0, q2 d^2) for the quadratic part: looser
+    by at most q2 d^2 where the parabola turns inside, little on the short intervals this serves,
+    and half the numpy calls."""
+    return (C[:, 0] + np.minimum(C[:, 1] * d, 0.0) + np.minimum(C[:, 2] * (d * d), 0.0)
+            - cubic * ((d / h) ** 3) - trunc)
+
+
+def _quad_lower(C: np.ndarray, d: float) -> np.ndarray:
+    """min over [0, d] of q1 s + q2 s^2 for every row (q1, q2: columns 1 and 2 of C)."""
     q1, q2 = C[:, 1], C[:, 2]
-    e = q1 * h + q2 * (h * h)
+    dd = d * d
+    e = q1 * d + q2 * dd
     lo = np.minimum(e, 0.0)
-    # the vertex of q1 s + q2 s^2 inside (0, h), a minimum: q1 < 0 < q1 + 2 q2 h (so q2 > 0)
-    inside = (q1 < 0.0) & (e > -q2 * (h * h))
-    if inside.any():
-        lo[inside] = np.minimum(lo[inside], -q1[inside] ** 2 / (4.0 * q2[inside]))
-    return C[:, 0] + lo - cubic - trunc, cubic
+    # the vertex of q1 s + q2 s^2 inside (0, d), a minimum: q1 < 0 < q1 + 2 q2 d (so q2 > 0);
+    # elsewhere 0, which changes nothing (lo <= 0)
+    inside = (q1 < 0.0) & (e > -q2 * dd)
+    vertex = np.divide(q1 * q1, -4.0 * q2, out=np.zeros_like(q1), where=inside)
+    return np.minimum(lo, vertex, out=lo)
 
 
 def scaled_lower_bound(q0: float, q1: float, q2: float, d: float, cubic: float, trunc: float) -> float:
@@ -151,9 +172,16 @@ def _shift_short(cl: list, a: float) -> list:
     return q
 
 
-def first_root(c: np.ndarray, lo: float, hi: float, trunc: float, dtrunc: float) -> float | None:
-    """First s in (lo, hi] with p(s) <= 0, where p(lo) > 0; None if there is none."""
-    cl = trim(c.tolist())
+def first_root(c: np.ndarray, lo: float, hi: float, trunc: float, dtrunc: float,
+               cl: list | None = None) -> float | None:
+    """First s in (lo, hi] with p(s) <= 0, where p(lo) > 0; None if there is none.
+    `cl`: trim(c.tolist()), when the caller has it."""
+    if cl is None:
+        cl = trim(c.tolist())
+    if len(cl) <= 3 and trunc == 0.0 and dtrunc == 0.0:  # an exact line or parabola (a kinematic row)
+        r = _first_root_quadratic(cl, lo, hi)
+        if r is not _UNSURE:
+            return r
     short = len(cl) <= 6
     stack = [(lo, hi, False)]  # (a, b, p(b) <= 0 is known)
     while stack:
@@ -181,6 +209,63 @@ def first_root(c: np.ndarray, lo: float, hi: float, trunc: float, dtrunc: float)
             stack.append((m, b, sure))
             stack.append((a, m, False))
     return None
+
+
+_UNSURE = object()  # the closed form cannot decide: search as for any polynomial
+_BRACKET = 1e-10    # relative half-width of the bracket put around the closed form's root
+_MARGIN = 1e-12     # relative: a parabola's vertex value this close to 0 is left to the general search
+
+
+def _first_root_quadratic(cl: list, lo: float, hi: float):
+    """`first_root` of an exact c0 + c1 s + c2 s^2 (no tail), or _UNSURE.
+
+    Whether there is a crossing follows from values, not from computed roots: a line or a
+    parabola opening downwards that is positive at both ends is positive between them; one
+    opening upwards is lowest at its vertex, which is checked when it lies inside (a dip).  With
+    p(hi) <= 0 the first crossing is the smaller root when p opens upwards (p(lo) > 0 puts lo left
+    of both roots) and the larger one when it opens downwards (lo lies between them).  That root
+    is bracketed by +-_BRACKET (relative) and the bracket checked, p > 0 at its left end and
+    p <= 0 at its right end, which by the same argument leaves no earlier crossing whatever the
+    root's rounding; then it is refined as any other (so results agree to XTOL).  The same holds
+    for a dip below 0 between two positive ends (the vertex lies inside and below 0)."""
+    c0 = cl[0]
+    c1 = cl[1] if len(cl) > 1 else 0.0
+    c2 = cl[2] if len(cl) > 2 else 0.0
+    if not horner(cl, lo) > 0.0:
+        return _UNSURE
+    if horner(cl, hi) > 0.0:
+        if c2 <= 0.0:
+            return None
+        v = -c1 / (2.0 * c2)
+        if not lo < v < hi:
+            return None  # monotone on [lo, hi]
+        pv, scale = horner(cl, v), abs(c0) + abs(c1 * v) + abs(c2 * v * v)
+        if pv > _MARGIN * scale:
+            return None  # the dip stays clear of 0
+        if pv >= -_MARGIN * scale:
+            return _UNSURE  # a dip to about 0
+        # a dip below 0 between the ends: its first root, as below
+    if c2 == 0.0:
+        if not c1 < 0.0:
+            return _UNSURE
+        r = -c0 / c1
+    else:
+        disc = c1 * c1 - 4.0 * c2 * c0
+        if not disc > 0.0:
+            return _UNSURE
+        q = -0.5 * (c1 + math.copysign(math.sqrt(disc), c1))
+        if q == 0.0:
+            return _UNSURE
+        r1, r2 = sorted((q / c2, c0 / q))
+        r = r1 if c2 > 0.0 else r2
+    delta = _BRACKET * max(1.0, abs(r))
+    a, b = max(lo, r - delta), min(hi, r + delta)
+    if not a < b:
+        return _UNSURE
+    pa, pb = horner(cl, a), horner(cl, b)
+    if not (pa > 0.0 and pb <= 0.0):
+        return _UNSURE
+    return _refine(cl, a, b, pa, pb)
 
 
 def _refine(cl: list, a: float, b: float, pa: float, pb: float) -> float:
@@ -220,29 +305,43 @@ def _horner2(cl: list, s: float) -> tuple[float, float]:
 
 
 def first_all(C: np.ndarray, lo: float, hi: float, trunc: np.ndarray, dtrunc: np.ndarray,
-              slack: np.ndarray | None = None, order: list[int] | None = None) -> float | None:
+              slack: np.ndarray | None = None, order: list[int] | None = None,
+              first_by: list[float] | None = None) -> float | None:
     """First s in [lo, hi] where every row holds (a conjunction becomes true).
 
     A row holds where p_i <= slack_i and is waited for until p_i <= 0.  Before the latest
     first root of the rows that do not hold yet, that row is still positive, so nothing
     earlier can satisfy the conjunction; from there, check and repeat.  `order`: the order in
-    which rows are searched (any order gives the same result; a good one gives it sooner).
-    """
-    rows = [trim(r) for r in C.tolist()]
+    which rows are searched (any order gives the same result; a good one gives it sooner), or
+    `first_by`: a value per row, the rows with larger values searched first (only the rows that
+    need a search are sorted)."""
+    rows = C.tolist()
+    trimmed: dict[int, list] = {}  # only the rows searched need trimming
+
+    def row(i: int) -> list:
+        got = trimmed.get(i)
+        if got is None:
+            got = trimmed[i] = trim(rows[i])
+        return got
+
     slack = [0.0] * len(rows) if slack is None else slack
     s = lo
     while True:
-        vals = (C @ (s ** _JF)).tolist()  # one matrix-vector product beats a Horner loop per row
+        # the value of every row at s: at 0 it is the constant term; elsewhere one matrix-vector
+        # product beats a Horner loop per row
+        vals = [r[0] for r in rows] if s == 0.0 else (C @ (s ** _JF)).tolist()
         unsat = [i for i in (order or range(len(rows))) if vals[i] > slack[i]]
+        if first_by is not None and len(unsat) > 1:
+            unsat.sort(key=first_by.__getitem__, reverse=True)
         if not unsat:
             return s
         # nothing before `latest` satisfies the conjunction, so each further row is searched from
         # there (and not at all if it holds there)
         latest = s
         for i in unsat:
-            if latest > s and horner(rows[i], latest) <= slack[i]:
+            if latest > s and horner(row(i), latest) <= slack[i]:
                 continue
-            r = first_root(C[i], latest, hi, float(trunc[i]), float(dtrunc[i]))
+            r = first_root(C[i], latest, hi, float(trunc[i]), float(dtrunc[i]), row(i))
             if r is None:
                 return None
             latest = r

@@ -44,12 +44,13 @@ class Signal:
 
     def __post_init__(self) -> None:
         self._t = [float(x) for x in self.times]  # plain lists: bisect beats numpy on these sizes
+        self._v = [float(x) for x in self.values]
 
     def index(self, t: float) -> int:
         return max(bisect.bisect_right(self._t, t) - 1, 0)
 
     def value(self, t: float) -> float:
-        return float(self.values[self.index(t)])
+        return self._v[max(bisect.bisect_right(self._t, t) - 1, 0)]
 
     def next_change(self, t: float) -> float:
         k = bisect.bisect_right(self._t, t)
@@ -79,6 +80,8 @@ class InputPlan:
     fired: dict[str, float] = field(default_factory=dict)             # input -> value held after its trigger
     override: dict[str, tuple[float, float]] = field(default_factory=dict)  # input -> (value, until)
     clips: dict[str, tuple[float, float]] = field(default_factory=dict)     # input -> admissible [lo, hi]
+    # (input, signal step, clip) -> the next change the clip does not absorb (it depends on these only)
+    _absorbed: dict[tuple, float] = field(default_factory=dict, repr=False)
 
     def _requested(self, name: str, t: float) -> float:
         if name in self.override:
@@ -101,6 +104,8 @@ class InputPlan:
         return min(max(v, c[0]), c[1])
 
     def values(self, t: float) -> np.ndarray:
+        if not (self.override or self.fired or self.clips):  # the signals alone
+            return np.array([self.signals[u].value(t) for u in self.model.inputs])
         return np.array([self.value(u, t) for u in self.model.inputs])
 
     def next_change(self, t: float) -> float:
@@ -114,10 +119,15 @@ class InputPlan:
             c = self.clips.get(u)
             if c is not None and tc < math.inf:  # skip the changes the clip absorbs
                 k = s.index(t)
-                later = s.values[k + 1:]
-                cut = np.clip(later, c[0], c[1])
-                change = np.flatnonzero(((later > c[0]) & (later < c[1])) | (cut != min(max(s.values[k], c[0]), c[1])))
-                tc = s._t[k + 1 + int(change[0])] if len(change) else math.inf
+                key = (u, k, c)
+                got = self._absorbed.get(key)
+                if got is None:
+                    later = s.values[k + 1:]
+                    cut = np.clip(later, c[0], c[1])
+                    change = np.flatnonzero(((later > c[0]) & (later < c[1]))
+                                            | (cut != min(max(s.values[k], c[0]), c[1])))
+                    got = self._absorbed[key] = s._t[k + 1 + int(change[0])] if len(change) else math.inf
+                tc = got
             out = min(out, tc)
         return out
 

@@ -111,6 +111,7 @@ class _LocData:
 
     def __init__(self, L: SimLocation, model: SimModel):
         self.inv_W, self.inv_tol, self.inv_hold, _ = _matrix(L.invariant)
+        self.inv_tol_l, self.inv_hold_l = self.inv_tol.tolist(), self.inv_hold.tolist()
         # rows over the variables of one automaton that owns an input: that input keeps them
         self.own = {id(r): _own(r, model) for r in L.invariant}
         self.forbidden = [(k, _matrix(rows)) for k, rows in L.forbidden]
@@ -123,19 +124,50 @@ class _LocData:
         for e in L.transitions:
             self.spans.append((i, i + len(e.guard)))
             i += len(e.guard)
+        self.G_hold_l = self.G_hold.tolist()
+        # every row of the location (invariant, guards, forbidden sets) in one matrix, when all are
+        # affine: the run loop's tests at a point then share one product (`values`)
+        mats = [self.inv_W if L.invariant else None, self.G if rows else None]
+        mats += [W for _, (W, _, _, _) in self.forbidden]
+        sizes = [len(L.invariant), len(rows)] + [len(rs) for _, rs in L.forbidden]
+        parts = [m for m, k in zip(mats, sizes, strict=True) if k]
+        self.ALL = np.vstack(parts) if parts and all(m is not None for m in parts) else None
+        self.guard_at = len(L.invariant)
+        self.forbidden_at = []  # (start, stop, hold thresholds) of each forbidden set in ALL's rows
+        j = len(L.invariant) + len(rows)
+        for _, (_, _, hold, _) in self.forbidden:
+            self.forbidden_at.append((j, j + len(hold), hold.tolist()))
+            j += len(hold)
+
+    def values(self, z: np.ndarray) -> tuple[np.ndarray, list[float]] | None:
+        """The value of every row at z (see ALL), as an array and a list, or None when some row
+        is not affine."""
+        if self.ALL is None:
+            return None
+        g = self.ALL @ z
+        return g, g.tolist()
 
     def inv_values(self, L: SimLocation, z: np.ndarray) -> np.ndarray:
         if self.inv_W is not None:
             return self.inv_W @ z
         return np.array([r.value(z) for r in L.invariant])
 
-    def enabled(self, L: SimLocation, z: np.ndarray, over: float = 0.0) -> list[SimTransition]:
+    def enabled(self, L: SimLocation, z: np.ndarray, over: float = 0.0,
+                vals: tuple | None = None) -> list[SimTransition]:
+        """The transitions whose rows hold at z (`vals`: `values(z)`, when the caller has it)."""
         if not L.transitions:
             return []
         if not self.rows:
             return list(L.transitions)
-        g = self.G @ z if self.G is not None else np.array([r.value(z) for r in self.rows])
-        bad = (g > (self.G_hold + over * self.G_tol if over else self.G_hold)).tolist()
+        g0, g1 = self.guard_at, self.guard_at + len(self.rows)
+        if vals is not None and not over:
+            if len(self.rows) <= 32:  # a few rows: plain floats beat numpy
+                bad = [g > h for g, h in zip(vals[1][g0:g1], self.G_hold_l, strict=True)]
+            else:
+                bad = (vals[0][g0:g1] > self.G_hold).tolist()
+        else:
+            g = self.G @ z if self.G is not None else np.array([r.value(z) for r in self.rows])
+            bad = (g > (self.G_hold + over * self.G_tol if over else self.G_hold)).tolist()
         return [e for e, (i0, i1) in zip(L.transitions, self.spans, strict=True) if not any(bad[i0:i1])]
 
 
@@ -148,27 +180,37 @@ def _own(r: Row, model: SimModel) -> bool:
 
 
 class _Recorder:
+    """Output rows in chunks (grid samples of one flow, or one event row), made arrays at the end."""
+
     def __init__(self, N: int):
-        self.t: list[np.ndarray] = []
-        self.Z: list[np.ndarray] = []
-        self.loc: list[np.ndarray] = []
+        self.t: list = []      # arrays of times, or (t,) for one row
+        self.Z: list = []      # 2-d arrays of states, or one 1-d state
+        self.loc: list[int] = []
+        self.count: list[int] = []
+        self.on_grid: list[bool] = []
         self.ev: list[str] = []
-        self.grid: list[np.ndarray] = []
         self.N = N
 
     def samples(self, ts: np.ndarray, Zs: np.ndarray, loc: int) -> None:
         self.t.append(ts)
         self.Z.append(Zs)
-        self.loc.append(np.full(len(ts), loc))
+        self.loc.append(loc)
+        self.count.append(len(ts))
+        self.on_grid.append(True)
         self.ev.extend([""] * len(ts))
-        self.grid.append(np.ones(len(ts), dtype=bool))
 
     def row(self, t: float, z: np.ndarray, loc: int, event: str) -> None:
-        self.t.append(np.array([t]))
-        self.Z.append(z.reshape(1, -1).copy())
-        self.loc.append(np.array([loc]))
+        self.t.append((t,))
+        self.Z.append(z.copy())
+        self.loc.append(loc)
+        self.count.append(1)
+        self.on_grid.append(False)
         self.ev.append(event)
-        self.grid.append(np.zeros(1, dtype=bool))
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(times, states, location per row, grid flag per row)."""
+        return (np.concatenate(self.t).astype(float, copy=False), np.vstack(self.Z), np.repeat(self.loc, self.count),
+                np.repeat(self.on_grid, self.count))
 
 
 class Run:
@@ -237,26 +279,29 @@ class Run:
             if t > self.instant_t:
                 self.instant_t, self.instant, self.instant_jumps = t, {loc}, 0
             z[n:-1] = plan.values(t)
-            self._forbidden(L, t, z)
+            ld = self._locdata(L)
+            vals = ld.values(z)  # every row at z: shared by the tests below until z changes
+            self._forbidden(L, t, z, vals)
             if self.status == "forbidden":
                 break
             if self._triggers(L, t, z):
                 z[n:-1] = plan.values(t)
-            ld = self._locdata(L)
+                vals = ld.values(z)
             f = self._flow(L, z)
-            violated, outward = self._exits(L, ld, z, f)
+            violated, outward = self._exits(L, ld, z, f, vals)
             # 1. an input keeps its own automaton's invariant (v_l' = a_l at v_l = v_min): project it
             own = [r for r in violated + outward if ld.own[id(r)]]
             if own and self._project(L, t, z, own):
                 z[n:-1] = plan.values(t)
+                vals = ld.values(z)
                 stall += 1
                 if stall > 1000:
                     self._time_lock(L, t, z, own[0], "input projection makes no progress")
                     break
                 f = self._flow(L, z)
-                violated, outward = self._exits(L, ld, z, f)
+                violated, outward = self._exits(L, ld, z, f, vals)
             # 2. transitions
-            enabled = ld.enabled(L, z)
+            enabled = ld.enabled(L, z, vals=vals)
             e = self._choose(L, t, z, f, enabled, entry)
             if e is not None:
                 z, loc = self._jump(e, t, z)
@@ -314,26 +359,29 @@ class Run:
             exit_hit = any(watches[k].tag[0] == "inv" for k in adv.hits)
         return self._finish(t, z, loc)
 
-    def _exits(self, L: SimLocation, ld: _LocData, z: np.ndarray, f: np.ndarray) -> tuple[list[Row], list[Row]]:
+    def _exits(self, L: SimLocation, ld: _LocData, z: np.ndarray, f: np.ndarray,
+               vals: tuple | None = None) -> tuple[list[Row], list[Row]]:
         """Invariant rows the state violates (beyond the last flow's allowance, and still moving out),
         and rows on their boundary that the flow is about to leave."""
         if not L.invariant:
             return [], []
-        gi = ld.inv_values(L, z)
-        near = (gi > -ld.inv_tol).nonzero()[0].tolist()
+        gi = vals[1][:len(L.invariant)] if vals is not None else ld.inv_values(L, z).tolist()
+        tol = ld.inv_tol_l
+        near = [i for i, g in enumerate(gi) if g > -tol[i]]
         if not near:
             return [], []
-        gi = gi.tolist()
+        rates = (ld.inv_W @ f).tolist() if ld.inv_W is not None else None  # d/dt of every row at once
         # the last exit watch stopped at g = max(tol, g0 + tol), so rounding never reads as an exit;
         # a state a hair outside (after a forced jump) may flow back in
-        allow = self.allow if self.allow is not None else ld.inv_hold
+        allow = self.allow if self.allow is not None else ld.inv_hold_l
+        hold = ld.inv_hold_l
         violated, outward = [], []
         for i in near:
             r = L.invariant[i]
-            rate = self._rate(r, z, f)
+            rate = rates[i] if rates is not None else self._rate(r, z, f)
             if rate > 0.0:
                 outward.append(r)
-            if gi[i] > max(allow[i], ld.inv_hold[i]) and (rate > 0.0 or gi[i] > 1e3 * ld.inv_tol[i]):
+            if gi[i] > max(allow[i], hold[i]) and (rate > 0.0 or gi[i] > 1e3 * tol[i]):
                 violated.append(r)
         return violated, outward
 
@@ -360,11 +408,17 @@ class Run:
         return (r.fn(z + h * f) - r.fn(z)) / h
 
     # ------------------------------------------------------------------ decisions
-    def _forbidden(self, L: SimLocation, t: float, z: np.ndarray) -> None:
-        for (k, rows), (_, (W, _tol, hold, _enter)) in zip(L.forbidden, self._locdata(L).forbidden, strict=True):
+    def _forbidden(self, L: SimLocation, t: float, z: np.ndarray, vals: tuple | None = None) -> None:
+        ld = self._locdata(L)
+        for (k, rows), (_, (W, _tol, hold, _enter)), (i0, i1, hold_l) in zip(L.forbidden, ld.forbidden,
+                                                                            ld.forbidden_at, strict=True):
             if k in self.forbidden_done:
                 continue
-            if (bool((W @ z <= hold).all()) if W is not None else all(r.holds(z) for r in rows)):
+            if vals is not None:
+                inside = all(g <= h for g, h in zip(vals[1][i0:i1], hold_l, strict=True))
+            else:
+                inside = bool((W @ z <= hold).all()) if W is not None else all(r.holds(z) for r in rows)
+            if inside:
                 self.forbidden_done.add(k)
                 self.events.append(Event(t, "forbidden", f"forbidden set {k}", L.display))
                 self.rec.row(t, z, L.index, "forbidden")
@@ -411,7 +465,9 @@ class Run:
 
     def _pick(self, L: SimLocation, t: float, enabled: list[SimTransition]) -> SimTransition:
         """Urgent semantics: the documented priority; may semantics: uniformly at random."""
-        if self.s.semantics == "may" and len(enabled) > 1:
+        if len(enabled) == 1:
+            return enabled[0]
+        if self.s.semantics == "may":
             return enabled[int(self.rng.integers(len(enabled)))]
         order = {e.id: i for i, e in enumerate(L.transitions)}
         ranked = sorted(enabled, key=lambda e: (not self.model.locations[e.target].safety, order[e.id]))
@@ -521,6 +577,8 @@ class Run:
 
     def _keep_clips(self, dst: SimLocation) -> None:
         """A clip survives a jump when the target has the same boundary rows with the same rates."""
+        if not self.plan.clips:
+            return
         W_dst = self._locdata(dst).inv_W
         memo = self.model.__dict__.setdefault("_same_clip", {})  # the answer depends on the rows only
         for x in list(self.plan.clips):
@@ -571,17 +629,33 @@ class Run:
             stacked = Stack(out) if L.affine and self.s.integrator != "ivp" else None
             cache[key] = (out, stacked)
         out, stacked = cache[key]
-        for w in out:  # exit thresholds start just beyond the current value: never an immediate exit
-            if w.tag[0] == "inv":
+        for w, (kind, tol, floor) in zip(out, self._moving(key, out), strict=True):
+            # exit thresholds start just beyond the current value: never an immediate exit
+            if kind:
                 g = np.array([r.value(z) for r in w.rows]) if w.W is None else w.W @ z
-                tol = self._mat(w.rows)[1]
-                w.theta = np.maximum(tol, g + tol)
-                self.allow = w.theta.tolist()
-            elif w.tag[0] == "unguard":
-                W, tol, hold, _ = self._mat(w.rows)
-                g = np.array([r.value(z) for r in w.rows]) if W is None else W @ z
-                w.theta = np.maximum(hold + tol, g + tol)
+                w.theta = np.maximum(floor, g + tol)
+                if kind == "inv":
+                    self.allow = w.theta.tolist()
         return out, stacked
+
+    def _moving(self, key: tuple, watches: list[Watch]) -> list[tuple]:
+        """Per watch: ("inv" or "unguard", tolerances, least threshold) when its thresholds follow
+        the state, else (None, None, None); computed once per watch list."""
+        cache = self.model.__dict__.setdefault("_moving", {})
+        got = cache.get(key)
+        if got is None or got[0] is not watches:
+            out = []
+            for w in watches:
+                if w.tag[0] == "inv":
+                    tol = self._mat(w.rows)[1]
+                    out.append(("inv", tol, tol))
+                elif w.tag[0] == "unguard":
+                    _, tol, hold, _ = self._mat(w.rows)
+                    out.append(("unguard", tol, hold + tol))
+                else:
+                    out.append((None, None, None))
+            got = cache[key] = (watches, out)  # keeps `watches` alive with its answer
+        return got[1]
 
     def _mat(self, rows: list[Row]):
         key = id(rows)
@@ -593,17 +667,7 @@ class Run:
     def _finish(self, t: float, z: np.ndarray, loc: int) -> Trace:
         m = self.model
         self.rec.row(t, z, loc, self.status if self.status != "horizon" else "")
-        times = np.concatenate(self.rec.t)
-        Z = np.vstack(self.rec.Z)
-        locs = np.concatenate(self.rec.loc)
-        deriv = np.zeros((len(times), m.n))
-        for k in np.unique(locs):
-            L = m.locations[int(k)]
-            rows = np.nonzero(locs == k)[0]
-            if L.M is not None:
-                deriv[rows] = Z[rows] @ L.M[:m.n].T
-            else:
-                deriv[rows] = np.array([L.flow_fn(Z[r]) for r in rows])
+        times, Z, locs, on_grid = self.rec.arrays()
         for x, ts in self.projections.items():
             self.diagnostics.append(D.Diagnostic(
                 C.PROJECTED, f"input {x} was projected {len(ts)} time(s) (first at t = {ts[0]:.6g} s) to keep the "
@@ -615,9 +679,22 @@ class Run:
                 f"{', '.join(used_ivp[:8])}{' ...' if len(used_ivp) > 8 else ''}; the exact integrator elsewhere"))
         return Trace(m.name, list(m.states), list(m.inputs), set(m.clocks), [loc.display for loc in m.locations],
                      [loc.safety for loc in m.locations], times, Z, locs, self.rec.ev, self.events,
-                     np.concatenate(self.rec.grid), deriv, self.status, self.s.horizon, self.diagnostics,
-                     dict(self.integrators), self.pieces,
+                     on_grid, lambda: _derivatives(m, Z, locs), self.status, self.s.horizon,
+                     self.diagnostics, dict(self.integrators), self.pieces,
                      input_sources={u: sig.source for u, sig in self.plan.signals.items()})
+
+
+def _derivatives(m: SimModel, Z: np.ndarray, locs: np.ndarray) -> np.ndarray:
+    """The time derivative of each state on each row of a trace (its location's flow)."""
+    deriv = np.zeros((len(Z), m.n))
+    for k in np.unique(locs):
+        L = m.locations[int(k)]
+        rows = np.nonzero(locs == k)[0]
+        if L.M is not None:
+            deriv[rows] = Z[rows] @ L.M[:m.n].T
+        else:
+            deriv[rows] = np.array([L.flow_fn(Z[r]) for r in rows])
+    return deriv
 
 
 def _project_lp(a, B, u, lo, hi):

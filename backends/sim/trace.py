@@ -11,6 +11,7 @@ from __future__ import annotations
 import io
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -61,7 +62,9 @@ class Trace:
     row_events: list[str]
     events: list[Event]
     grid: np.ndarray               # True for output-grid rows
-    derivatives: np.ndarray        # time derivative of each state per row (the flow of the row's location)
+    # the time derivative of each state per row (the flow of the row's location): an array, or a
+    # function that computes it on first use (most runs never read it)
+    derivatives_of: object
     status: str = "horizon"        # horizon, time-lock, zeno, forbidden
     horizon: float = 0.0
     diagnostics: list[Diagnostic] = field(default_factory=list)
@@ -71,6 +74,11 @@ class Trace:
     input_sources: dict[str, str] = field(default_factory=dict)
 
     # ---------------------------------------------------------------- access
+    @cached_property
+    def derivatives(self) -> np.ndarray:
+        d = self.derivatives_of
+        return d() if callable(d) else d
+
     @property
     def names(self) -> list[str]:
         return self.states + self.inputs

@@ -11,7 +11,9 @@ from hybridc.api import loads
 from hybridc.backends.sim import simulate
 from hybridc.backends.sim.engine import AffineFlow
 from hybridc.backends.sim.events import (
+    _UNSURE,
     K,
+    _first_root_quadratic,
     _shift_short,
     first_all,
     first_root,
@@ -93,6 +95,42 @@ def test_first_root_of_a_low_degree_row_matches_the_closed_form():
     assert r == pytest.approx((3 - math.sqrt(5)) / 2, abs=1e-14)
 
 
+def test_a_parabola_is_solved_in_closed_form_and_agrees_with_the_search():
+    # exact rows (no tail) of degree <= 2 take the closed form; a tail sends the same row through
+    # the general bounded search, which is the reference
+    cases = [([1.0, -3.0, 1.0], 0.0, 2.0),          # two roots: the smaller one
+             ([0.04 - 1e-6, -0.4, 1.0], 0.0, 1.0),   # a dip 1e-6 deep and 2e-3 s wide around 0.2
+             ([1.0, 1.0, -1.0], 0.0, 3.0),           # opening downwards: the larger root
+             ([2.0, -0.5], 0.0, 10.0)]                # a line
+    for cl, lo, hi in cases:
+        got = _first_root_quadratic(cl, lo, hi)
+        assert got is not _UNSURE and got is not None
+        assert got == pytest.approx(first_root(_poly(cl), lo, hi, 1e-300, 1e-300), abs=1e-13)
+        assert horner(cl, got) <= 0.0 < horner(cl, got - 1e-12)
+
+
+@given(st.floats(-2.0, 2.0), st.floats(-5.0, 5.0), st.floats(-5.0, 5.0), st.floats(0.0, 0.5), st.floats(0.6, 3.0))
+def test_the_closed_form_never_misses_a_root_the_search_finds(c0, c1, c2, lo, hi):
+    cl = [c0, c1, c2]
+    if not horner(cl, lo) > 1e-6:
+        return  # first_root starts where the row is positive (and the reference search needs a
+        # row clear of its tail bound, or it subdivides the whole interval down to T_MIN)
+    got = first_root(_poly(cl), lo, hi, 0.0, 0.0)
+    ref = first_root(_poly(cl), lo, hi, 1e-300, 1e-300)
+    if ref is None:
+        assert got is None
+    else:  # both to well within the simulator's 1e-9 s (the search resolves to T_MIN = 1e-11 s)
+        assert got == pytest.approx(ref, abs=1e-10)
+        assert horner(cl, got) <= 0.0
+
+
+def test_a_dip_shallower_than_the_margin_is_left_to_the_search():
+    # the vertex value 1e-15 above 0: too close to call from values, so the general search decides
+    assert _first_root_quadratic([0.25 + 1e-15, -1.0, 1.0], 0.0, 1.0) is _UNSURE
+    assert _first_root_quadratic([0.25 + 1e-6, -1.0, 1.0], 0.0, 1.0) is None  # clearly above 0
+    assert _first_root_quadratic([0.25 - 1e-6, -1.0, 1.0], 0.0, 1.0) == pytest.approx(0.5 - 1e-3, abs=1e-12)
+
+
 def test_lower_bounds_and_their_rescaled_form_bound_the_polynomial():
     rng = np.random.default_rng(4)
     C = rng.normal(size=(6, K + 1)) / np.array([math.factorial(j) for j in range(K + 1)])
@@ -152,3 +190,49 @@ def test_a_crossing_that_dips_in_and_out_between_samples_is_found():
     # a grid of the output step would have missed it: x < 1 at every sample
     grid = np.arange(0, 4.0, 0.1)
     assert np.all(1.0000001 * np.sin(2 * grid) < 1)
+
+
+def test_a_row_repeated_within_a_watch_is_searched_once_with_the_same_result():
+    # a guard and its target's invariant often share a row; the stack keeps one copy per watch
+    from hybridc.backends.sim.engine import Stack, Watch
+    from hybridc.backends.sim.model import Row
+
+    M = np.array([[0.0, 1.0, 0.0], [-4.0, -0.1, 1.0], [0.0, 0.0, 0.0]])  # a damped oscillator
+    flow = AffineFlow(M)
+    z0 = np.array([1.0, 0.0, 1.0])
+    x_low = Row("x <= 0", lambda z: z[0], np.array([1.0, 0.0, 0.0]))
+    y_up = Row("y >= 0.3", lambda z: 0.3 - z[1], np.array([0.0, -1.0, 0.3]))
+
+    def watch(rows):
+        return Watch("all", rows, 1.0, np.zeros(len(rows)), ("guard", 0), slack=np.full(len(rows), 1e-9))
+
+    once, twice = [watch([x_low, y_up])], [watch([x_low, y_up, x_low])]
+    st_once, st_twice = Stack(once), Stack(twice)
+    assert st_twice.W.shape[0] == 2 and st_twice.spans == [(0, 2)]
+    a = flow.advance(0.0, z0, 10.0, once, np.array([]), st_once)
+    b = flow.advance(0.0, z0, 10.0, twice, np.array([]), st_twice)
+    assert a.hits == b.hits == [0] and 0.0 < b.t < 10.0
+    assert b.t == pytest.approx(a.t, abs=1e-13)
+    assert x_low.value(b.z) <= 1e-9 and y_up.value(b.z) <= 1e-9  # the conjunction holds there
+
+
+def test_the_earliest_watch_fires_whatever_the_order_of_the_search():
+    # the scan searches the likeliest first watch first; the answer must not depend on that guess
+    from hybridc.backends.sim.engine import Stack, Watch
+    from hybridc.backends.sim.model import Row
+
+    M = np.array([[0.0, 1.0, 0.0], [-4.0, -0.1, 1.0], [0.0, 0.0, 0.0]])
+    flow = AffineFlow(M)
+    z0 = np.array([1.0, 0.0, 1.0])
+    rows = {c: Row(f"x <= {c}", lambda z, c=c: z[0] - c, np.array([1.0, 0.0, -c])) for c in (0.9, 0.5, 0.0)}
+
+    def first(order):
+        watches = [Watch("all", [rows[c]], 1.0, np.zeros(1), ("guard", i), slack=np.full(1, 1e-9))
+                   for i, c in enumerate(order)]
+        adv = flow.advance(0.0, z0, 10.0, watches, np.array([]), Stack(watches))
+        return adv.t, [watches[k].tag[1] for k in adv.hits]
+
+    for order in ((0.9, 0.5, 0.0), (0.0, 0.5, 0.9), (0.5, 0.0, 0.9)):
+        t, (k,) = first(order)
+        assert order[k] == 0.9  # x falls from 1: x <= 0.9 first
+        assert flow.state_at(z0, t)[0] == pytest.approx(0.9, abs=1e-12)
