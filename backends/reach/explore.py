@@ -156,12 +156,32 @@ class _LocData:
             self.inv_du[:, ti] = 0.0
             self.inv_dt = loc.inv.G[k, ti].copy()
             self.inv_gt = loc.inv.g[k].copy()
+        self._ceilings: np.ndarray | None = None
         # one float step of the flow with the mid input, to move witness points along (a heuristic only)
         self.step_map = None
         if self.disc is not None:
             d = self.disc
             shift = d.Phi_c[:n, n] + opts.step * (d.B @ d.uc)[:n]
             self.step_map = (d.Phi_c[:n, :n], shift)
+
+    def ceilings(self, horizon: float, clocks: list[int]) -> np.ndarray:
+        """Each template row's largest value on the invariant with the global time and the clocks between 0 and
+        the horizon (+inf where unbounded or not found): the constants `Explorer._widen` raises creeping rows to.
+        Any value is sound there (widening only enlarges; a clock bound that does not hold only means the
+        widening does not stop a loop), so the solver's optimum is used as it is."""
+        if self._ceilings is None:
+            from scipy.optimize import linprog
+
+            G, g = self.loc.inv.G, self.loc.inv.g
+            bounds = [(0.0, horizon) if i in clocks else (None, None) for i in range(self.n)]
+            out = np.full(self.T.m, np.inf)
+            for i, d in enumerate(self.T.D):
+                res = linprog(-d, A_ub=G if len(g) else None, b_ub=g if len(g) else None, bounds=bounds,
+                              method="highs")
+                if res.status == 0:
+                    out[i] = -res.fun
+            self._ceilings = out
+        return self._ceilings
 
 
 class Explorer:
@@ -468,6 +488,14 @@ class Explorer:
             # bookkeeping interval grows by a cluster per jump and merges sets from unrelated times
             hi_i, lo_i = td.tau_rows
             t_lo, t_hi = max(t_lo, float(-sigma[lo_i])), min(t_hi, float(sigma[hi_i]))
+            if t_lo > -sigma[lo_i]:
+                # the set also holds earlier times (its bound was rounded down), which no real state has: cut them
+                # off at the bookkeeping time put on the grid of snap_up (so a loop that repeats this time repeats
+                # it exactly), and start the bookkeeping there: a set must start no earlier than its bookkeeping
+                # time, as a flowpipe stops when that time passes the horizon and a revisit inside the set may
+                # have states at any of the set's times
+                sigma[lo_i] = snap_up(np.array([-t_lo]))[0]
+                t_lo = float(-sigma[lo_i])
         self._add(SymState(len(self.out.states), e.target, Q, sigma, t_lo, t_hi, depth, s.id, e, (t_lo, t_hi)))
 
     def _cycle(self, s: SymState, target: int) -> tuple[list[str], int] | None:
@@ -593,6 +621,10 @@ class Explorer:
         new[td.timed_rows] = np.maximum(sig[td.timed_rows], val)
         new = snap_up(new)
         s.sigma = new
+        # the rounding margins moved the set's start a little before its bookkeeping time, where no real state is:
+        # start it there again, or where it started before (a set must start no earlier than its bookkeeping
+        # time, see _emit, and this only enlarges)
+        new[n + ti] = max(min(new[n + ti], -s.t_lo), sig[n + ti])
         s.t_hi = max(s.t_hi, t1)
         self.out.time_widened += 1
         tinv = td.loc.inv
@@ -623,26 +655,49 @@ class Explorer:
         return all(new[i] <= g + s * c - slack(abs(g) + abs(s * c), 2) for i, g, c in td.inv_late)
 
     def _widen(self, s: SymState, entries, untimed) -> None:
-        """Accelerate creeping: a successor that only slightly exceeds the last stored set of its location
-        (starting no later) counts as a creep; after `widen` creeps its growth is extrapolated 50 times.
-        Only ever enlarges a set (sound); it may cost precision, so refinements switch it off."""
-        older = [e for e in entries if e[1] <= s.t_lo]
+        """Stop creeping: a successor that only slightly exceeds the last stored set of its location (starting no
+        later) counts as a creep; after `widen` creeps, each row they exceeded in is raised to a constant of the
+        model, the row's largest value on the location's invariant between time 0 and the horizon (plus a
+        margin), or, where the invariant does not bound it, its growth is extrapolated 50 times.
+
+        Why constants: a loop of hand-overs at zero dwell returns a set a rounding error larger than it left
+        (certified bounds lie above the true ones), so an extrapolated set comes back a rounding error larger
+        again, for ever; a bound pinned to the invariant's is met by every later round (their sets lie in the
+        invariant) and the loop closes.  Only ever enlarges a set (sound); it may cost precision, so
+        refinements switch it off."""
+        older = [e[0] for e in entries if e[1] <= s.t_lo]
         if not older:
             return
-        last = older[-1][0]
         td = self.data(s.loc)
         lo, hi = td.T.box(s.sigma)
-        scale = np.abs(td.T.D) @ np.maximum(hi - lo, 0.0) + 1e-9
-        excess = np.where(untimed, s.sigma - last, 0.0)
+        # a row's size: the set's extent along it, and for sets thin along it (a point handed round a loop) a
+        # small part of its value, so that a rounding error counts as slight
+        scale = np.abs(td.T.D) @ np.maximum(hi - lo, 0.0) + 1e-4 * (1.0 + np.abs(s.sigma))
+        # the stored set it exceeds least (relative to its size): in a loop, the one it repeats
+        excess = min((s.sigma - sig for sig in older), key=lambda x: float(np.max(x / scale)))
         if not (np.all(excess <= 0.05 * scale) and np.any(excess > 0)):
             return
-        count = self.creeps.get(s.loc, 0) + 1
-        self.creeps[s.loc] = count
+        count, rows = self.creeps.get(s.loc, (0, np.zeros(len(excess), bool)))
+        count, rows = count + 1, rows | (excess > 0)  # a loop's rounds may creep in different rows: all of them
+        self.creeps[s.loc] = (count, rows)
         if count < self.o.widen:
             return
-        self.creeps[s.loc] = 0
+        del self.creeps[s.loc]
         self.out.widened += 1
-        s.sigma = np.where(excess > 0, s.sigma + 50.0 * excess, s.sigma)
+        ceiling = td.ceilings(self.p.horizon, self.p.clocks)
+        grown = rows
+        pinned = np.where(np.isfinite(ceiling), ceiling + 1e-6 * (np.abs(ceiling) + scale), s.sigma + 50.0 * excess)
+        s.sigma = snap_up(np.where(grown, np.maximum(s.sigma, pinned), s.sigma))
+        if np.any(grown & (td.dtau != 0.0)):
+            # a timed row raised to the horizon's constant: the set is no longer a time-shifted copy of explored
+            # behaviour, so the time-shift argument for "safe at any time" does not hold; the SAFE stays bounded
+            self.out.horizon_cuts += 1
+        if td.tau_rows is not None:
+            # the bookkeeping times must cover the set's times: a flowpipe stops when its earliest time passes the
+            # horizon, so an earliest time later than the set's would drop behaviours before the horizon
+            hi_i, lo_i = td.tau_rows
+            s.t_lo = min(s.t_lo, max(0.0, float(-s.sigma[lo_i])))
+            s.t_hi = max(s.t_hi, min(self.p.horizon, float(s.sigma[hi_i])))
         tinv = td.loc.inv
         s.poly = self.poly(np.vstack([td.T.D, tinv.G]), np.concatenate([s.sigma, tinv.g]), td.T.box(s.sigma),
                            pool=td.pools.setdefault("entry", []))
