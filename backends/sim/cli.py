@@ -19,7 +19,7 @@ from pathlib import Path
 
 from hybridc import diagnostics as D
 from hybridc.backends.sim import codes as C
-from hybridc.backends.sim.runner import INTEGRATORS, SEMANTICS
+from hybridc.backends.sim.choices import INTEGRATORS, SEMANTICS
 
 EXIT_OK, EXIT_FOUND = 0, 1
 

@@ -24,8 +24,6 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.integrate import solve_ivp
-from scipy.linalg import expm, matrix_balance
 
 from hybridc.backends.sim.events import (
     _JF,
@@ -82,6 +80,8 @@ class AffineFlow:
     integrator = "exact (matrix exponential)"
 
     def __init__(self, M: np.ndarray):
+        from scipy.linalg import expm, matrix_balance  # here: scipy costs 0.4 s of every hybridc command
+
         self.M = M
         # Norms are taken in balanced coordinates B = D^-1 M D (scipy's matrix_balance), where the
         # kinematic chains x' = v, v' = a no longer inflate them; the polynomial itself is in z.
@@ -118,6 +118,8 @@ class AffineFlow:
 
     def state_at(self, z0: np.ndarray, s: float) -> np.ndarray:
         """z(s) from z(0) by a fresh matrix exponential (a reference for tests)."""
+        from scipy.linalg import expm
+
         return expm(self.M * s) @ z0
 
     def dense(self, z0: np.ndarray, s: float) -> np.ndarray:
@@ -452,6 +454,8 @@ class IvpFlow:
 
     def advance(self, t0: float, z0: np.ndarray, t_stop: float, watches: list[Watch],
                 grid: np.ndarray) -> Advance:
+        from scipy.integrate import solve_ivp
+
         n = self.n
         tail = z0[n:].copy()
         out = Advance(t_stop, z0, [])

@@ -22,13 +22,11 @@ import numpy as np
 
 from hybridc import diagnostics as D
 from hybridc.backends.sim import codes as C
+from hybridc.backends.sim.choices import INTEGRATORS, SEMANTICS
 from hybridc.backends.sim.engine import Advance, AffineFlow, IvpFlow, Stack, Watch
 from hybridc.backends.sim.inputs import InputPlan
 from hybridc.backends.sim.model import Row, SimLocation, SimModel, SimTransition
 from hybridc.backends.sim.trace import Event, Piece, Trace
-
-SEMANTICS = ("urgent", "may")
-INTEGRATORS = ("auto", "exact", "ivp")
 
 
 @dataclass

@@ -12,7 +12,6 @@ import json
 import math
 
 import numpy as np
-from scipy.optimize import brentq
 
 from hybridc import metrics
 from hybridc.backends.sim.model import SimModel
@@ -83,6 +82,8 @@ def acc_metrics(trace: Trace) -> dict:
 
 
 def _min_gap(trace: Trace, t, gap, dv) -> tuple[float, float]:
+    from scipy.optimize import brentq  # here: scipy costs 0.4 s of every hybridc command
+
     k = int(np.argmin(gap))
     best, t_best = float(gap[k]), float(t[k])
     if not trace.pieces:
