@@ -27,6 +27,8 @@ def add_commands(sub, add_model_options) -> None:
     v.add_argument("--time-limit", type=float, help="seconds; when it runs out the verdict is UNKNOWN")
     v.add_argument("--coarsen", type=float, default=4.0,
                    help="first try this multiple of the step, on a budget (default 4; 1: only the given step)")
+    v.add_argument("--coarse-budget", type=float, default=30.0,
+                   help="the coarse try's budget: this many times horizon / its step flowpipe steps (default 30)")
     v.add_argument("--json", action="store_true", help="print the report as JSON")
     v.add_argument("-o", "--output", help="write report.txt, report.json (and counterexample files) to this folder")
     v.add_argument("--plot", help="write the reach sets as an image (x_l vs t, x_f vs t, x_l vs x_f)")
@@ -60,13 +62,13 @@ def cmd_verify(args) -> int:
 
     if args.cluster < 1 or args.refinements < 0 or (args.time_limit is not None and not args.time_limit > 0):
         raise UsageError("--cluster must be >= 1, --refinements >= 0 and --time-limit positive")
-    if not args.coarsen >= 1:
-        raise UsageError("--coarsen must be >= 1")
+    if not args.coarsen >= 1 or not args.coarse_budget > 0:
+        raise UsageError("--coarsen must be >= 1 and --coarse-budget positive")
     net = load(args.model, scenario=args.scenario, sets=_sets(args.set))
     progress = None if (args.quiet or args.json or not sys.stderr.isatty()) else _Progress()
     opts = VerifyOptions(cluster=args.cluster, merge=not args.no_merge, refinements=args.refinements,
                          time_limit=args.time_limit, record=bool(args.plot), progress=progress,
-                         coarsen=args.coarsen)
+                         coarsen=args.coarsen, coarse_budget=args.coarse_budget)
     result = verify(net, Settings(args.horizon, args.step, args.directions, args.max_jumps), opts)
     if progress:
         progress.done()

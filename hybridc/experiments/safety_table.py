@@ -40,13 +40,15 @@ class Row:
     model: str | None = None                 # a models/acc file, used with --scenario
     generate: tuple[str, ...] | None = None  # or `hybridc generate moha` options
     cost: int = 1        # rough expected effort; costly rows start first
+    verify: tuple[str, ...] = ()             # `hybridc verify` options other than the defaults (shown in the table)
 
 
 ROWS: tuple[Row, ...] = (
     Row("p_moha", "P-MOHA", "unsafe", generate=("--safety", "none"), cost=3),
     Row("p_moha_single", "P-MOHA (single mode)", "unsafe", model="models/acc/highway_smoha_none.ha"),
     Row("smoha_hit", "S-MOHA + HIT", "safe", model="models/acc/highway_smoha_hit.ha", cost=2),
-    Row("mmoha_hit", "M-MOHA + HIT", "safe", generate=("--safety", "hit", "--t-headway", "2.0"), cost=4),
+    Row("mmoha_hit", "M-MOHA + HIT", "safe", generate=("--safety", "hit", "--t-headway", "2.0"), cost=4,
+        verify=("--coarsen", "8", "--coarse-budget", "150")),  # SAFE at 0.4 s (18,000 steps); 0.2 s does not finish
     Row("random_hit", "Random + HIT", "safe", model="models/acc/highway_random_hit.ha"),
     Row("pd_hit", "PD + HIT", "safe", model="models/acc/highway_pd_hit.ha", cost=2),
     Row("random_bd", "Random + BD", "safe", model="models/acc/highway_random_bd.ha"),
@@ -95,6 +97,17 @@ def model_command(row: Row, scenario: str) -> str:
     return f"hybridc generate moha {EXAMPLE} --scenario {scenario} {' '.join(row.generate)} -o {row.name}_{scenario}.ha"
 
 
+def verify_options(row: Row) -> dict:
+    """The row's `hybridc verify` options as VerifyOptions fields."""
+    fields = {"--coarsen": "coarsen", "--coarse-budget": "coarse_budget"}
+    flags = list(row.verify)
+    out = {}
+    while flags:
+        flag, value = flags.pop(0), flags.pop(0)
+        out[fields[flag]] = float(value)
+    return out
+
+
 # ------------------------------------------------------------------ one row (runs in a worker process)
 
 def load_row(name: str, scenario: str, root: Path = ROOT):
@@ -130,7 +143,7 @@ def verify_row(name: str, scenario: str, time_limit: float | None, root: str, cp
 
     c0 = time.process_time()
     net = load_row(name, scenario, Path(root))
-    result = verify(net, None, VerifyOptions(time_limit=time_limit))
+    result = verify(net, None, VerifyOptions(time_limit=time_limit, **verify_options(_row(name))))
     # CPU time next to the wall time: on a shared machine the difference is the neighbours' share
     return cpu_limited({**summarise(result), "cpu": round(time.process_time() - c0, 3)}, cpu_limit)
 
@@ -200,6 +213,7 @@ def _row_result(o: Outcome, time_limit: float, cpu_limit: float | None = None) -
                 "min_gap": None, "crash_time": None}
     data.update({
         "id": o.key, "row": name, "label": row.label, "scenario": scenario, "model": model_command(row, scenario),
+        "options": " ".join(row.verify),
         "time_limit": time_limit, "cpu_limit": cpu_limit, "wall": round(o.wall, 3), "paper": row.paper,
         "agreement": agreement(data["verdict"], row.paper),
     })
@@ -251,7 +265,7 @@ NOTES: dict[str, tuple[str, str]] = {
 
 
 LEMMA_L = "safe by lemma L, a hand proof"
-FACETS = "; the search is long because of the zero-time chains across cell facets (docs/experiments.md)"
+FACETS = "; the search is long: its sets re-enter the 36 cells many times (docs/reachability.md)"
 KNOWN: dict[str, str] = {
     # what is known, besides the checker, about rows that can come out UNKNOWN
     "p_moha/highway": ("unsafe: `hybridc falsify models/moha/p_moha.ha` finds a collision at 16.6 s in two "
@@ -368,10 +382,11 @@ def to_markdown(doc: dict) -> str:
         "",
         "Settings: the models' analysis blocks (horizon 60 s, step 0.05 s, octagon templates) and the checker's "
         "defaults (which may first try a coarser step, and refine after a false alarm; a SAFE names the step "
-        "that proved it).  *time* is the checker's own time for the row (loading and generating not "
-        "included), *CPU* the worker's CPU time (loading included; on a shared machine the difference is the "
-        "neighbours' share); *min certified gap* is a certified lower bound on `x_l - x_f` over every reachable state, "
-        "given for SAFE rows.  *paper* is the verdict in the paper's safety table.",
+        "that proved it), except where the models table at the end lists other checker options.  *time* is "
+        "the checker's own time for the row (loading and generating not included), *CPU* the worker's CPU "
+        "time (loading included; on a shared machine the difference is the neighbours' share); *min certified "
+        "gap* is a certified lower bound on `x_l - x_f` over every reachable state, given for SAFE rows.  "
+        "*paper* is the verdict in the paper's safety table.",
         "",
         "| row | scenario | verdict | time | CPU | min certified gap | paper | agreement |" + (
             " run |" if len(runs) > 1 else ""),
@@ -403,9 +418,12 @@ def to_markdown(doc: dict) -> str:
                         known = KNOWN.get(r["id"], "nothing beyond the paper's verdict")
                         lines.append(f"- {r['label']} ({r['scenario']}): {_long_reason(r)}. Known: {known}.")
                 lines.append("")
-    lines += ["## The models", "", "| row | scenario | model |", "|---|---|---|"]
+    lines += ["## The models", "",
+              "How to get each row's model, and the `hybridc verify` options it was checked with where they are "
+              "not the defaults.", "", "| row | scenario | model | checker options |", "|---|---|---|---|"]
     for r in rows:
-        lines.append(f"| {r['label']} | {r['scenario']} | `{r['model']}` |")
+        options = f"`{r['options']}`" if r.get("options") else "defaults"
+        lines.append(f"| {r['label']} | {r['scenario']} | `{r['model']}` | {options} |")
     lines.append("")
     return "\n".join(lines)
 

@@ -236,3 +236,24 @@ def test_cpu_limited_run_says_so():
                                                    "2 s)", "seconds": 2.0}, "", 3.0), 60.0, 2.0)
     assert r["cpu_limit"] == 2.0 and r["agreement"] == "open"
     assert T._verdict_cell(r) == "UNKNOWN (CPU time limit)"
+
+
+def test_row_checker_options_reach_the_checker_and_the_table():
+    """A row checked with options other than the defaults says so in the models table, and they are the
+    VerifyOptions the worker uses."""
+    from dataclasses import fields
+
+    from hybridc.backends.reach.verify import VerifyOptions
+
+    mmoha = T._row("mmoha_hit")
+    opts = T.verify_options(mmoha)
+    assert opts == {"coarsen": 8.0, "coarse_budget": 150.0}
+    assert set(opts) <= {f.name for f in fields(VerifyOptions)}
+    assert T.verify_options(T._row("random_hit")) == {}
+    rows = [_fake_row("SAFE", row="mmoha_hit"), _fake_row("SAFE")]
+    md = T.to_markdown(T.merge(None, rows, T.run_record([r["id"] for r in rows], 60.0, 2, 3.0)))
+    models = md[md.index("## The models"):].splitlines()
+    assert "| row | scenario | model | checker options |" in models
+    assert any(line.startswith("| M-MOHA + HIT | highway |") and line.endswith("| `--coarsen 8 --coarse-budget 150` |")
+               for line in models)
+    assert any(line.startswith("| Random + HIT | highway |") and line.endswith("| defaults |") for line in models)

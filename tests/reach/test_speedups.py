@@ -171,6 +171,11 @@ def test_cli_coarsen_one_keeps_the_given_step(tmp_path, capsys):
     assert json.loads(capsys.readouterr().out)["step"] == 0.05
     assert main(["verify", str(model), "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["step"] == pytest.approx(0.2)
+    # a tiny budget: the coarse try gives up and the given step decides
+    assert main(["verify", str(model), "--json", "--coarse-budget", "0.01"]) == 0
+    assert json.loads(capsys.readouterr().out)["step"] == 0.05
+    assert main(["verify", str(model), "--coarse-budget", "0"]) == 2
+    assert "--coarse-budget" in capsys.readouterr().err
 
 
 def test_the_counterexample_search_keeps_the_time_limit():
