@@ -763,8 +763,7 @@ BUNDLED = sorted((ROOT / "models").rglob("*.ha"))
 def test_bundled_model_exports(path):
     backend = SpaceExBackend()
     net = api.load(path)
-    if not net.automata:
-        pytest.skip("a library of declarations, without automata")
+    assert net.automata
     options = EmitOptions()
     net = run_passes(net, backend.passes(options))
     problems = backend.check(net)

@@ -2,8 +2,6 @@
 
 import json
 
-import pytest
-
 from hybridc.cli import main
 
 from .models import BRAKING_LEADER, braking_car
@@ -34,7 +32,6 @@ def test_json_report_and_folder(tmp_path, capsys):
 
 
 def test_unsafe_writes_the_counterexample(tmp_path, capsys):
-    pytest.importorskip("hybridc.backends.sim")
     model = write(tmp_path, BRAKING_LEADER)
     rc = main(["verify", model, "-o", str(tmp_path / "rep")])
     out = capsys.readouterr().out
@@ -53,7 +50,6 @@ def test_unknown_exit_code_on_time_limit(tmp_path, capsys):
 
 
 def test_plot(tmp_path, capsys):
-    pytest.importorskip("matplotlib")
     png = tmp_path / "reach.png"
     assert main(["verify", write(tmp_path, braking_car(9.5)), "--plot", str(png)]) == 0
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

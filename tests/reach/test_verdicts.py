@@ -16,7 +16,6 @@ def run(src, **kw):
 
 def test_follower_that_never_brakes_is_unsafe_at_the_closed_form_time():
     """gap(t) = 40 - 2 t^2 when the leader brakes at -4: the earliest crash is at sqrt(20) = 4.472 s."""
-    pytest.importorskip("hybridc.backends.sim")
     r = run(BRAKING_LEADER)
     assert r.verdict == UNSAFE
     t = r.counterexample.time

@@ -34,7 +34,10 @@ def _compare(sm, horizon, inputs):
 def test_exact_agrees_with_solve_ivp(path):
     sm = _affine(path)
     if sm is None:
-        pytest.skip("not affine: the simulator integrates it with solve_ivp itself, so there is nothing to compare")
+        # not affine: nothing exact to compare, but the simulator must fall back to solve_ivp and say so
+        trace = simulate(prepare(path), horizon=1.0)
+        assert set(trace.integrators.values()) == {"solve_ivp (DOP853)"}
+        return
     horizon = min(sm.net.analysis.horizon or 60.0, 60.0)
     _compare(sm, horizon, None)
     if sm.inputs:  # random piecewise-constant inputs exercise input changes and projections
