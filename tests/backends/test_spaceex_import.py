@@ -625,7 +625,8 @@ def test_import_of_export_means_the_model(tmp_path, name, text, flatten):
     model = loads(text, name, base_dir=base_dir)
     problems = [d for d in _exporter().check(model) if d.level is D.Severity.ERROR]
     if problems:  # nonlinear models: SpaceEx cannot express them, so there is nothing to read back
-        pytest.skip(f"{name} cannot be exported to SpaceEx: {problems[0].message}")
+        assert {d.code for d in problems} == {D.NOT_AFFINE}, problems
+        return
     model, again = _export_import(model, tmp_path, flatten)
     assert semantically_equal(model, again), explain_difference(model, again)
 
