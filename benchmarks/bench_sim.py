@@ -2,6 +2,7 @@
 
     python benchmarks/bench_sim.py              # everything, with a 10,000-run batch on 2 cores
     python benchmarks/bench_sim.py --runs 1000  # a smaller batch
+    python benchmarks/bench_sim.py --ivp-runs 1000  # solve_ivp on the first 1,000 runs only (~25 ms each)
 
 Reported (the issue's targets in brackets):
 1. one 60 s highway run of S-MOHA + HIT (< 20 ms), for three leader inputs; exact vs solve_ivp
@@ -11,11 +12,13 @@ Reported (the issue's targets in brackets):
 2. accuracy against a closed form (the Helly law behind a constant-speed leader): both errors
    (the accuracy measure: max |gap error| in m over 600 s);
 3. a batch of N runs from the initial set with random leader inputs on 2 worker processes
-   (10,000 in < 60 s): vectorised (the default), one by one (the first 2,000 runs, extrapolated),
-   and solve_ivp (the first 200, extrapolated).
+   (10,000 in < 60 s): vectorised (the default), one by one (the first 2,000 runs), and solve_ivp
+   on the same runs with the same workers and the same per-run summaries (all N unless --ivp-runs);
+   then solve_ivp's step cap (0.5 s on the ivp path) against larger ones and none, on 200 runs.
 Timings are CPU medians of repeated runs in this process, the two integrators' repetitions
-interleaved (the batch: wall clock).  BLAS threads compete with the worker processes, so set
-OPENBLAS_NUM_THREADS=1 (done below, before numpy loads).
+interleaved; the batch: wall clock and CPU time (this process and its workers: on a shared
+machine the wall clock follows the neighbours, the CPU time much less).  BLAS threads compete
+with the worker processes, so set OPENBLAS_NUM_THREADS=1 (done below, before numpy loads).
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import resource
 import statistics
 import sys
 import time
@@ -123,31 +127,73 @@ def accuracy(repeat: int) -> None:
         print(f"   {integ:<10} error {err:.2e} m   CPU {t * 1e3:.2f} ms")
 
 
-def batch(sm, runs: int, jobs: int) -> None:
-    print(f"3. batch: {runs} runs of 60 s, initial states drawn from the set, random leader inputs, {jobs} workers")
-    settings = {"horizon": 60.0}
-    t0 = time.perf_counter()
-    rows = run_batch(sm, runs, 1, settings=settings, jobs=jobs)
-    wall = time.perf_counter() - t0
+def timed_batch(sm, n: int, jobs: int, vec: bool = True, **settings) -> tuple[list[dict], float, float]:
+    """run_batch's rows, wall time and CPU time: this process's and its workers' (run_batch joins
+    its pool before it returns, so the workers are counted), which the machine's load barely changes."""
+    def cpu() -> float:
+        a, b = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+        return a.ru_utime + a.ru_stime + b.ru_utime + b.ru_stime
+
+    c0, t0 = cpu(), time.perf_counter()
+    rows = run_batch(sm, n, 1, settings=dict(settings, horizon=60.0), jobs=jobs, vectorise=vec)
+    return rows, time.perf_counter() - t0, cpu() - c0
+
+
+def agree(rows, ref) -> tuple[bool, float]:
+    """(same statuses and jumps on every run, largest |min_gap difference| in m)."""
+    same = all(a["status"] == b["status"] and a["jumps"] == b["jumps"] for a, b in zip(rows, ref, strict=True))
+    return same, max(abs(a["min_gap"] - b["min_gap"]) for a, b in zip(rows, ref, strict=True))
+
+
+CAPS = (0.5, 1.0, 2.0, math.inf)  # solve_ivp's largest step; 0.5 s is the ivp path's (Settings.max_step)
+
+
+def batch(sm, runs: int, jobs: int, ivp_runs: int, cap_runs: int) -> None:
+    for integrator in ("auto", "ivp"):  # untimed: the imports and caches the first batch would pay for
+        run_batch(sm, 2, 1, settings={"horizon": 60.0, "integrator": integrator}, jobs=1)
+    load = os.getloadavg()[0]
+    print(f"3. batch: {runs} runs of 60 s, initial states drawn from the set, random leader inputs, {jobs} workers "
+          f"(load {load:.1f}); CPU = this process + its workers")
+    rows, wall, cpu = timed_batch(sm, runs, jobs)
+    print(f"   exact, vectorised    {wall:8.2f} s wall {cpu:8.2f} s CPU ({cpu / runs * 1e3:.2f} ms per run); "
+          f"collisions: {sum(bool(r.get('collision')) for r in rows)}; statuses: {sorted({r['status'] for r in rows})}")
     n_one = min(2000, runs)
-    t1 = time.perf_counter()
-    one = run_batch(sm, n_one, 1, settings=settings, jobs=jobs, vectorise=False)
-    wall_one = (time.perf_counter() - t1) * runs / n_one
-    n_ivp = min(200, runs)
-    t2 = time.perf_counter()
-    ref = run_batch(sm, n_ivp, 1, settings=dict(settings, integrator="ivp"), jobs=jobs)
-    wall_ivp = (time.perf_counter() - t2) * runs / n_ivp
-    gaps = np.array([r["min_gap"] for r in rows[:n_ivp]])
-    gaps_ivp = np.array([r["min_gap"] for r in ref])
-    same = all(a["jumps"] == b["jumps"] and a["status"] == b["status"] for a, b in zip(rows, one, strict=False))
-    diff_one = max(abs(a["min_gap"] - b["min_gap"]) for a, b in zip(rows, one, strict=False))
-    print(f"   vectorised {wall:8.2f} s wall ({wall / runs * 1e3 * jobs:.2f} ms CPU per run); "
-          f"collisions: {sum(bool(r.get('collision')) for r in rows)}; "
-          f"statuses: {sorted({r['status'] for r in rows})}")
-    print(f"   one by one {wall_one:8.2f} s wall, extrapolated from {n_one} runs; vectorised is {wall_one / wall:.2f}x "
-          f"faster; same statuses and jumps: {same}; max |min_gap difference| {diff_one:.1e} m")
-    print(f"   solve_ivp  {wall_ivp:8.2f} s wall, extrapolated from {n_ivp} runs; ratio {wall_ivp / wall:.1f}x; "
-          f"max |min_gap difference| {np.max(np.abs(gaps - gaps_ivp)):.1e} m")
+    one, wall_one, cpu_one = timed_batch(sm, n_one, jobs, vec=False)
+    same, d = agree(rows[:n_one], one)
+    print(f"   exact, one by one    {wall_one:8.2f} s wall {cpu_one:8.2f} s CPU "
+          f"({cpu_one / n_one * 1e3:.2f} ms per run) on the first {n_one}; "
+          f"vectorised is {cpu_one / n_one / (cpu / runs):.2f}x faster (CPU); same statuses and jumps: {same}; "
+          f"max |min_gap difference| {d:.1e} m")
+    # the baseline on the same runs (all of them unless --ivp-runs), with the same workers and summaries
+    n_ivp = min(ivp_runs or runs, runs)
+    ex, wall_ex, cpu_ex = (rows, wall, cpu) if n_ivp == runs else timed_batch(sm, n_ivp, jobs)
+    ref, wall_ivp, cpu_ivp = timed_batch(sm, n_ivp, jobs, integrator="ivp")
+    same, d = agree(ex, ref)
+    which = "the same" if n_ivp == runs else f"the first {n_ivp}"
+    print(f"   solve_ivp            {wall_ivp:8.2f} s wall {cpu_ivp:8.2f} s CPU "
+          f"({cpu_ivp / n_ivp * 1e3:.2f} ms per run) on {which} runs (the ivp path: DOP853, rtol 1e-10, "
+          f"atol 1e-12, max step 0.5 s)")
+    if n_ivp != runs:
+        print(f"   exact, vectorised    {wall_ex:8.2f} s wall {cpu_ex:8.2f} s CPU on those {n_ivp} runs")
+    print(f"   ratio {cpu_ivp / cpu_ex:.1f}x (CPU), {wall_ivp / wall_ex:.1f}x (wall); same statuses and jumps: {same}; "
+          f"max |min_gap difference| {d:.1e} m (load {os.getloadavg()[0]:.1f})")
+    if n_ivp == runs and runs >= 1000:  # the load may have changed during the baseline: the exact batch again
+        _, wall2, cpu2 = timed_batch(sm, runs, jobs)
+        print(f"   exact, again         {wall2:8.2f} s wall {cpu2:8.2f} s CPU; ratio {cpu_ivp / cpu2:.1f}x (CPU), "
+              f"{wall_ivp / wall2:.1f}x (wall)")
+    # solve_ivp's step cap is for robustness (a dip shorter than a step can be missed), not accuracy:
+    # what it costs, and the accuracy without it, on the first cap_runs runs (both sides on those runs)
+    n_cap = min(cap_runs, runs)
+    ex, _, cpu_ex = timed_batch(sm, n_cap, jobs)
+    print(f"   solve_ivp's largest step, on the first {n_cap} runs (exact: {cpu_ex / n_cap * 1e3:.2f} ms CPU per run):")
+    first = None
+    for cap in CAPS:
+        ref, _, cpu_ivp = timed_batch(sm, n_cap, jobs, integrator="ivp", max_step=cap)
+        first = first or cpu_ivp
+        same, d = agree(ex, ref)
+        print(f"     max step {cap:>4} s: {cpu_ivp / n_cap * 1e3:6.2f} ms CPU per run ({cpu_ivp / first:.2f} of the "
+              f"0.5 s cap's), ratio {cpu_ivp / cpu_ex:5.1f}x; same statuses and jumps: {same}; "
+              f"max |min_gap difference| {d:.1e} m")
 
 
 def main(argv=None) -> int:
@@ -155,6 +201,10 @@ def main(argv=None) -> int:
     p.add_argument("--runs", type=int, default=10_000, help="batch size (default 10,000)")
     p.add_argument("--jobs", type=int, default=2)
     p.add_argument("--repeat", type=int, default=21, help="repetitions for the medians")
+    p.add_argument("--ivp-runs", type=int, default=0,
+                   help="run the solve_ivp batch on the first K runs only, and the exact one again on those "
+                        "(default: all of them)")
+    p.add_argument("--cap-runs", type=int, default=200, help="runs for the solve_ivp step-cap comparison")
     args = p.parse_args(argv)
     if not MODEL.exists():
         print(f"{MODEL} is missing", file=sys.stderr)
@@ -168,7 +218,7 @@ def main(argv=None) -> int:
             simulate(heavy, horizon=60)
             single_runs(heavy, max(5, args.repeat // 3), name)
     accuracy(max(3, args.repeat // 3))
-    batch(sm, args.runs, args.jobs)
+    batch(sm, args.runs, args.jobs, args.ivp_runs, args.cap_runs)
     return 0
 
 

@@ -18,10 +18,11 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 from hybridc import diagnostics as D
+from hybridc.backends.sim.engine import IvpFlow
 from hybridc.backends.sim.initial import initial_state
 from hybridc.backends.sim.inputs import make_plan
 from hybridc.backends.sim.model import SimModel
-from hybridc.backends.sim.runner import Run, Settings
+from hybridc.backends.sim.runner import Run, Settings, flow_of
 from hybridc.backends.sim.summary import summarize
 
 COLUMNS = ("run", "status", "collision", "collision_time", "min_gap", "min_gap_time", "min_ttc", "max_deceleration",
@@ -151,6 +152,7 @@ def run_batch(sm: SimModel, n: int, seed: int, init: dict | None = None, specs: 
     plan = make_plan(sm, specs, settings["horizon"], seed, default)
     initial_state(sm, init, plan.values(0.0), np.random.default_rng(0))
     jobs = jobs or min(2, os.cpu_count() or 1)
+    _warm(sm, settings)
     _JOB.update(sm=sm, seed=seed, init=init, specs=specs, settings=settings, default=default, vectorise=vectorise)
     # chunks depend on n only, not on jobs: a vectorised chunk's rounding depends on which runs
     # flow together, so this keeps the rows identical whatever the number of workers
@@ -163,6 +165,22 @@ def run_batch(sm: SimModel, n: int, seed: int, init: dict | None = None, specs: 
             rows = [r for part in pool.map(_chunk, chunks) for r in part]
     _JOB.clear()
     return rows
+
+
+def _warm(sm: SimModel, settings: dict) -> None:
+    """Load and build, before forking, what every worker would otherwise load or build for itself
+    (about 0.15 s of CPU each): scipy's root finder (the summary's) and integrator, and the flow of
+    every location (its matrix exponential)."""
+    import scipy.optimize  # noqa: F401
+
+    cfg = Settings(seed=0, **settings)
+    for L in sm.locations:
+        try:
+            flow = flow_of(sm, L, cfg)
+        except D.DiagnosticError:
+            continue  # the runs report it
+        if isinstance(flow, IvpFlow):
+            import scipy.integrate  # noqa: F401
 
 
 def to_csv(rows: list[dict]) -> str:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import difflib
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -93,26 +94,26 @@ def _first_span(spans: dict[str, Span], init: dict) -> Span | None:
 def _complete(model: SimModel, s: InitialSet, init: dict[str, float], inputs: np.ndarray,
               rng: np.random.Generator | None, ignore_set: bool):
     """A state of the set with the given values, or (None, (violation, row))."""
+    # plain lists for the per-variable bookkeeping: a batch starts thousands of runs here, and a
+    # numpy scalar costs more than the arithmetic on it
     n = model.n
     z = np.zeros(model.N)
     z[n:-1] = inputs
     z[-1] = 1.0
-    fixed = np.zeros(model.N, dtype=bool)
-    fixed[n:] = True
+    fixed = [False] * n + [True] * (model.N - n)
     for name, v in init.items():
         z[model.index[name]] = v
         fixed[model.index[name]] = True
-    lo = np.full(n, -math.inf)
-    hi = np.full(n, math.inf)
+    lo = [-math.inf] * n
+    hi = [math.inf] * n
     general: list[Row] = []
-    rows, W = _set_rows(model, s)
-    rests = (W @ np.where(fixed, z, 0.0)).tolist() if W is not None else []
-    fixed_l = fixed.tolist()
-    for r, states, k in rows:
+    sr = _set_rows(model, s)
+    rests = (sr.W @ np.where(fixed, z, 0.0)).tolist() if sr.W is not None else []
+    for r, states, k in sr.rows:
         if r.w is None:
             general.append(r)
             continue
-        free = [i for i in states if not fixed_l[i]]
+        free = [i for i in states if not fixed[i]]
         rest = rests[k]
         if not free:
             if rest > r.hold_thr and not ignore_set:
@@ -120,8 +121,9 @@ def _complete(model: SimModel, s: InitialSet, init: dict[str, float], inputs: np
             continue
         if len(free) == 1:
             i = free[0]
-            bound = (-rest) / r.w[i]
-            if r.w[i] > 0:
+            wi = sr.coef[k][i]
+            bound = (-rest) / wi
+            if wi > 0:
                 hi[i] = min(hi[i], bound)
             else:
                 lo[i] = max(lo[i], bound)
@@ -137,19 +139,30 @@ def _complete(model: SimModel, s: InitialSet, init: dict[str, float], inputs: np
                 return z, (lo[i] - hi[i], next(r for r in s.rows if r.w is not None and r.w[i] != 0))
         z[i] = _pick(model, i, lo[i], hi[i], rng)
     if general:
-        z = _satisfy(model, s, general, z, fixed, lo, hi, rng, ignore_set)
+        z = _satisfy(model, s, general, z, np.array(fixed), np.array(lo), np.array(hi), rng, ignore_set)
         if isinstance(z, tuple):
             return z
     if not ignore_set:
+        if sr.all_affine and all(g <= h for g, h in zip((sr.W @ z).tolist(), sr.hold, strict=True)):
+            return z, None  # every row holds: one product (else find the first one that does not)
         for r in s.rows:
             if not holds(r, z):
                 return z, (r.value(z), r)
     return z, None
 
 
-def _set_rows(model: SimModel, s: InitialSet) -> tuple[list, np.ndarray | None]:
-    """(row, its state indices, its index in W) for the rows of a set, and W stacking the affine
-    rows: built once per set (a batch starts thousands of runs from it)."""
+@dataclass
+class _SetRows:
+    """The rows of an initial set prepared once (a batch starts thousands of runs from it)."""
+
+    rows: list          # (row, its state indices, its index in W) per row; -1 / None when not affine
+    W: np.ndarray | None  # the affine rows stacked
+    coef: list          # per affine row, its coefficients as floats
+    hold: list          # per affine row, its hold threshold
+    all_affine: bool
+
+
+def _set_rows(model: SimModel, s: InitialSet) -> _SetRows:
     cache = model.__dict__.setdefault("_init_rows", {})
     got = cache.get(s.index)
     if got is None or got[0] is not s:
@@ -158,8 +171,10 @@ def _set_rows(model: SimModel, s: InitialSet) -> tuple[list, np.ndarray | None]:
         k = iter(range(len(affine)))
         rows = [(r, np.nonzero(r.w[:model.n])[0].tolist() if r.w is not None else None,
                  next(k) if r.w is not None else -1) for r in s.rows]
-        got = cache[s.index] = (s, rows, W)
-    return got[1], got[2]
+        prepared = _SetRows(rows, W, [r.w.tolist() for r in affine], [r.hold_thr for r in affine],
+                            len(affine) == len(s.rows) and W is not None)
+        got = cache[s.index] = (s, prepared)
+    return got[1]
 
 
 def _pick(model: SimModel, i: int, lo: float, hi: float, rng) -> float:

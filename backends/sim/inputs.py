@@ -43,8 +43,8 @@ class Signal:
     trigger: tuple[Row, float] | None = None
 
     def __post_init__(self) -> None:
-        self._t = [float(x) for x in self.times]  # plain lists: bisect beats numpy on these sizes
-        self._v = [float(x) for x in self.values]
+        self._t = np.asarray(self.times, dtype=float).tolist()  # plain lists: bisect beats numpy on these sizes
+        self._v = np.asarray(self.values, dtype=float).tolist()
 
     def index(self, t: float) -> int:
         return max(bisect.bisect_right(self._t, t) - 1, 0)
@@ -82,6 +82,10 @@ class InputPlan:
     clips: dict[str, tuple[float, float]] = field(default_factory=dict)     # input -> admissible [lo, hi]
     # (input, signal step, clip) -> the next change the clip does not absorb (it depends on these only)
     _absorbed: dict[tuple, float] = field(default_factory=dict, repr=False)
+
+    def __post_init__(self) -> None:
+        # whether some signal has a trigger (rare): the run loop asks at every decision
+        self._armable = any(s.trigger is not None for s in self.signals.values())
 
     def _requested(self, name: str, t: float) -> float:
         if name in self.override:
@@ -122,16 +126,14 @@ class InputPlan:
                 key = (u, k, c)
                 got = self._absorbed.get(key)
                 if got is None:
-                    later = s.values[k + 1:]
-                    cut = np.clip(later, c[0], c[1])
-                    change = np.flatnonzero(((later > c[0]) & (later < c[1]))
-                                            | (cut != min(max(s.values[k], c[0]), c[1])))
-                    got = self._absorbed[key] = s._t[k + 1 + int(change[0])] if len(change) else math.inf
+                    got = self._absorbed[key] = _unabsorbed(s, k, c)
                 tc = got
             out = min(out, tc)
         return out
 
     def armed(self) -> list[tuple[str, Row]]:
+        if not self._armable:
+            return []
         return [(u, s.trigger[0]) for u, s in self.signals.items() if s.trigger is not None and u not in self.fired]
 
     def fire(self, name: str) -> float:
@@ -151,6 +153,23 @@ class InputPlan:
     def clip(self, name: str, lo: float, hi: float) -> None:
         self.override.pop(name, None)
         self.clips[name] = (lo, hi)
+
+
+def _unabsorbed(s: Signal, k: int, c: tuple[float, float]) -> float:
+    """The time of the first change after step k that the clip c does not absorb: a value strictly
+    inside c, or one that c clips to another value (inf if none).  Plain floats: the first one is
+    usually the next step, and numpy on a few dozen values costs more than this loop."""
+    lo, hi = c
+    base = min(max(s._v[k], lo), hi)
+    # c clips a value <= lo to lo and one >= hi to hi (lo <= hi): those changes count only when
+    # the clipped value moves; a value strictly inside always counts
+    lo_moves, hi_moves = lo != base, hi != base
+    vs = s._v
+    for j in range(k + 1, len(vs)):
+        v = vs[j]
+        if lo_moves if v <= lo else (hi_moves if v >= hi else True):
+            return s._t[j]
+    return math.inf
 
 
 # ------------------------------------------------------------------ specifications
@@ -256,10 +275,13 @@ def parse_spec(model: SimModel, name: str, text: str, horizon: float, seed: int 
 
 def check_bounds(model: SimModel, sig: Signal) -> None:
     lo, hi = model.input_bounds[sig.name]
-    for t, v in sig.steps():
+    slack = 1e-12 * max(1.0, abs(lo) if math.isfinite(lo) else 1.0, abs(hi) if math.isfinite(hi) else 1.0)
+    v = np.asarray(sig.values, dtype=float)
+    if not len(v) or (np.isfinite(v).all() and v.min() >= lo - slack and v.max() <= hi + slack):
+        return  # all fine, in array operations (a batch checks a random signal per run)
+    for t, v in sig.steps():  # find the first bad step, for the message
         if not math.isfinite(v):
             raise D.error(C.BAD_INPUT, f"input {sig.name} at t = {t:g} s is not a number ({v})")
-        slack = 1e-12 * max(1.0, abs(lo) if math.isfinite(lo) else 1.0, abs(hi) if math.isfinite(hi) else 1.0)
         if v < lo - slack or v > hi + slack:
             raise D.error(C.BAD_INPUT, f"input {sig.name} = {v:g} at t = {t:g} s is outside its bounds "
                           f"[{lo:g}, {hi:g}] ({sig.source})", None,

@@ -58,6 +58,7 @@ class Settings:
     dense: bool = True              # keep dense output (Trace.at)
     rtol: float = 1e-10             # solve_ivp tolerances
     atol: float = 1e-12
+    max_step: float = 0.5           # solve_ivp's largest step (s): it can miss a dip shorter than a step
 
     def check(self) -> None:
         def bad(msg: str, hint: str | None = None):
@@ -75,6 +76,8 @@ class Settings:
             bad(f"integrator must be one of {', '.join(INTEGRATORS)}, not {self.integrator!r}")
         if not (self.may_rate > 0):
             bad(f"the may-semantics rate must be positive, not {self.may_rate}")
+        if not self.max_step > 0:
+            bad(f"solve_ivp's largest step must be positive, not {self.max_step}")
         if self.zeno_jumps < 1 or not self.zeno_window > 0:
             bad("the Zeno thresholds must be positive")
 
@@ -88,10 +91,10 @@ def flow_of(model: SimModel, loc: SimLocation, settings: Settings):
     if kind == "exact" and not loc.affine:
         raise D.error(D.NOT_AFFINE, f"location {loc.display} is not affine, so the exact integrator cannot run it",
                       None, "use the default integrator (auto), which falls back to solve_ivp")
-    key = (loc.index, kind, settings.rtol, settings.atol)
+    key = (loc.index, kind, settings.rtol, settings.atol, settings.max_step)
     if key not in cache:
         cache[key] = AffineFlow(loc.M) if kind == "exact" else IvpFlow(loc.flow_fn, model.n, settings.rtol,
-                                                                         settings.atol)
+                                                                         settings.atol, settings.max_step)
     return cache[key]
 
 

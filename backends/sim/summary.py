@@ -38,7 +38,7 @@ def summarize(trace: Trace, model: SimModel | None = None) -> dict:
         "warnings": sum(1 for d in trace.diagnostics if d.level.value == "warning"),
     }
     if all(x in trace.names for x in ACC):
-        out.update(acc_metrics(trace))
+        out.update(acc_metrics(trace, model))
     if model is not None:
         m = forbidden_margin(trace, model)
         if m is not None:
@@ -64,12 +64,12 @@ def _time_in_safety(trace: Trace) -> float:
     return float(np.sum(dt[safe]))
 
 
-def acc_metrics(trace: Trace) -> dict:
+def acc_metrics(trace: Trace, model: SimModel | None = None) -> dict:
     t = trace.times
     x_l, v_l, x_f, v_f = (trace.column(x) for x in ACC)
     g_min, t_min = _min_gap(trace, t, x_l - x_f, v_l - v_f)
     ttc, t_ttc = metrics.min_ttc(x_l, x_f, v_l, v_f, t)
-    acc = trace.column("v_f_dot")
+    acc = _rate(trace, model, "v_f")
     grid = trace.grid_rows()
     jerk = metrics.mean_abs_jerk(t[grid], acc[grid]) if len(grid) > 2 else math.nan
     return {
@@ -79,6 +79,21 @@ def acc_metrics(trace: Trace) -> dict:
         "mean_abs_jerk": jerk,
         "final_gap": float(x_l[-1] - x_f[-1]),
     }
+
+
+def _rate(trace: Trace, model: SimModel | None, x: str) -> np.ndarray:
+    """d/dt of state x on every row of the trace.  With the trace's affine model, the rows of the
+    flow matrices for x only, in one product (trace.derivatives computes every state's, per
+    location: a third of a batch run's summary); else the trace's derivative column."""
+    if (model is None or "derivatives" in trace.__dict__ or trace.states != model.states
+            or any(L.M is None for L in model.locations)):
+        return trace.column(f"{x}_dot")
+    cache = model.__dict__.setdefault("_rate_rows", {})
+    A = cache.get(x)
+    if A is None:
+        i = model.index[x]
+        A = cache[x] = np.array([L.M[i] for L in model.locations])  # (locations, N)
+    return (trace.Z @ A.T)[np.arange(len(trace.Z)), trace.loc]
 
 
 def _min_gap(trace: Trace, t, gap, dv) -> tuple[float, float]:
@@ -95,35 +110,60 @@ def _min_gap(trace: Trace, t, gap, dv) -> tuple[float, float]:
         if a < 0 or b >= len(t) or not (dv[a] < 0 < dv[b]) or not t[b] > t[a]:
             continue
 
-        def dgap(s):
-            z = trace.at(s)
+        at = _dense_over(trace, float(t[a]), float(t[b]))
+
+        def dgap(s, at=at):
+            z = at(s)
             return z[i_v] - z[i_w]
         try:
             r = brentq(dgap, t[a], t[b], xtol=1e-12)
         except ValueError:
             continue
-        z = trace.at(r)
+        z = at(r)
         if z[i_l] - z[i_f] < best:
             best, t_best = float(z[i_l] - z[i_f]), float(r)
     return best, t_best
 
 
+def _dense_over(trace: Trace, a: float, b: float):
+    """Dense output on [a, b]: the one piece Trace.at would pick at every time in it (the last one
+    starting by b, when it covers [a, b]), without Trace.at's search per call; else Trace.at."""
+    last = None
+    for p in trace.pieces:
+        if p.t0 <= b:
+            last = p
+    if last is not None and last.t0 <= a and b <= last.t1:
+        return lambda s: last.at(float(s))
+    return trace.at
+
+
 def forbidden_margin(trace: Trace, model: SimModel) -> float | None:
     """min over rows of the distance-like margin to the forbidden sets (<= 0 inside one)."""
+    mats = _margin_rows(model)
+    if mats is None:
+        return None
+    Z = trace.Z
+    margin = np.full(len(Z), math.inf)
+    for W in mats:
+        margin = np.minimum(margin, np.max(Z @ W.T, axis=1))
+    return float(np.min(margin))
+
+
+def _margin_rows(model: SimModel) -> list[np.ndarray] | None:
+    """Per forbidden set, its rows scaled to unit normals (None when some set has a non-affine or
+    no row); computed once per model (a batch summarises thousands of runs of it)."""
+    if "_margin_rows" in model.__dict__:
+        return model.__dict__["_margin_rows"]
     sets = {}
     for loc in model.locations:
         for k, rows in loc.forbidden:
             sets[k] = rows
-    if not sets or not all(r.w is not None for rows in sets.values() for r in rows):
-        return None
-    Z = trace.Z
-    margin = np.full(len(Z), math.inf)
-    for rows in sets.values():
-        if not rows:
-            return None
-        W = np.array([r.w / max(np.linalg.norm(r.w[:-1]), 1e-300) for r in rows])
-        margin = np.minimum(margin, np.max(Z @ W.T, axis=1))
-    return float(np.min(margin))
+    out = None
+    if (sets and all(r.w is not None for rows in sets.values() for r in rows)
+            and all(rows for rows in sets.values())):
+        out = [np.array([r.w / max(np.linalg.norm(r.w[:-1]), 1e-300) for r in rows]) for rows in sets.values()]
+    model.__dict__["_margin_rows"] = out
+    return out
 
 
 def to_json(summary: dict) -> str:
