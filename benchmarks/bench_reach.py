@@ -11,7 +11,9 @@
    octagon template): support values per second with kept bases (the floor's 18-51 ms).
 3. With --targets: the issue's two targets (S-MOHA + HIT on the highway, 60 s: under 2 s; M-MOHA + HIT:
    under 60 s), each configuration run --repeat times in this one process, interleaved, medians side by side:
-   "given step" (coarsen=1: only the model's step 0.05 s) and "default" (a coarse try at 4x the step first).
+   "given step" (coarsen=1: only the model's step 0.05 s), "default" (a coarse try at 4x the step first) and
+   "table options" (what the safety table runs M-MOHA + HIT with: a coarse try at 8x on a budget of 150
+   horizons of steps).
 4. With --models: verdict, wall and CPU time, LPs and time per LP for the bundled ACC and MOHA models.
 Wall times on a shared machine vary; CPU times (time.process_time) do not count other processes.
 """
@@ -126,7 +128,8 @@ def bench_models(horizon: float | None, time_limit: float, scenarios=("highway",
 
 
 TARGETS = [("S-MOHA+HIT highway", "acc/highway_smoha_hit.ha", "highway"), ("M-MOHA+HIT", "moha/m_moha_hit.ha", None)]
-CONFIGS = {"given step": {"coarsen": 1.0}, "default": {}}
+CONFIGS = {"given step": {"coarsen": 1.0}, "default": {},
+           "table options": {"coarsen": 8.0, "coarse_budget": 150.0}}  # hybridc.experiments.safety_table, mmoha_hit
 
 
 def bench_targets(repeat: int, time_limit: float) -> list[dict]:

@@ -50,6 +50,7 @@ class Options:
     merge: bool = True         # merge successors that overlap in time with a waiting set
     widen: int = 5             # after this many creeping revisits of a location, extrapolate (0: never)
     time_widen: bool = True    # a revisit inside a stored set but for its times: take it at all later times
+    prune: int = 4             # every this many steps, stop a flowpipe inside an explored set (0: never)
     reseed: int = 10           # steps between re-seeds from the clipped exact-time set (0: never)
     chunk: int = 25
     extra_directions: int = 0
@@ -105,6 +106,7 @@ class Outcome:
     merged: int = 0
     widened: int = 0
     time_widened: int = 0       # sets enlarged to all times from their first one (see Explorer._time_widen)
+    pruned: int = 0             # flowpipes stopped inside an explored set (see Explorer._covered)
     steps: int = 0
     min_margin: float = float("inf")
     jump_bound_hit: int = 0
@@ -131,7 +133,7 @@ class _LocData:
             return pos, neg
 
         self.inv_pos, self.inv_neg = idx(loc.inv.G)
-        self.guards = [(e, *idx(e.guard.G)) for e in loc.out]
+        self.guards = [(e, idx(e.guard.G)[1]) for e in loc.out]  # with the template rows of -guard rows
         self.forb = [(f, *idx(f.G)) for f in loc.forbidden]
         self.n = n
         self.pools: dict = {}  # basis pools per row layout: "entry", ("edge", id)
@@ -184,6 +186,26 @@ class _LocData:
         return self._ceilings
 
 
+class _Seeds:
+    """A location's re-seeded sets: template values and earliest times, with the values stacked for one
+    comparison against all of them."""
+
+    def __init__(self):
+        self.values: list[np.ndarray] = []
+        self.times: list[float] = []
+        self._matrix: np.ndarray | None = None
+
+    def add(self, values: np.ndarray, t_lo: float) -> None:
+        self.values.append(values.copy())
+        self.times.append(t_lo)
+        self._matrix = None
+
+    def matrix(self) -> np.ndarray:
+        if self._matrix is None:
+            self._matrix = np.array(self.values)
+        return self._matrix
+
+
 class Explorer:
     def __init__(self, problem: Problem, opts: Options):
         self.p = problem
@@ -192,6 +214,7 @@ class Explorer:
         self.locdata: dict[int, _LocData] = {}
         self.out = Outcome("unknown", stats=self.stats)
         self.store: dict[int, list[list]] = {}     # loc -> [sigma, t_lo, t_hi, state id, waiting?]
+        self.seeds: dict[int, _Seeds] = {}          # loc -> the sets its flowpipes were re-seeded from
         self.heap: list[tuple[float, int]] = []
         self.waiting: dict[int, SymState] = {}
         self.creeps: dict[int, int] = {}
@@ -309,6 +332,12 @@ class Explorer:
                 if self.o.max_steps is not None and self.out.steps > self.o.max_steps:
                     raise OverBudget()
                 self.out.time_reached = max(self.out.time_reached, t_lo)
+                # (never at a segment's first step: see _covered)
+                due = o.prune and since_reseed and (since_reseed - 1) % o.prune == 0
+                if due and self._covered(s.loc, ld, xi[j], t_lo):
+                    self.out.pruned += 1
+                    self._close_all(s, ld, clusters)
+                    return None
                 res = self._step(s, ld, omega[j], t_lo, t_hi, clusters)
                 if isinstance(res, Alarm):
                     return res
@@ -323,9 +352,32 @@ class Explorer:
                         return None
                     offset += k * delta
                     seg = Segment(ld.disc, X, T.D)
+                    self.seeds.setdefault(s.loc, _Seeds()).add(xi[j], s.t_lo + offset)
                     since_reseed = 0
                     size = o.chunk
                     break
+
+    def _covered(self, loc: int, ld: _LocData, xi: np.ndarray, t_lo: float) -> bool:
+        """Is the exact-time set {D x <= xi} (with the invariant: every state the flowpipe holds at the step's
+        first time) inside a set of the location whose future is explored, up to a later time shift
+        (`_contained`)?  Those sets are the stored entry sets (explored, or waiting to be) and the flowpipes'
+        re-seeded sets.  Then the flowpipe can stop: its states there are time-shifted copies of states
+        explored from that set, guard hits included.  The caller asks only after a step of the current segment:
+        each such hand-over then moves a behaviour on by at least a step, so a cycle of them (a set stopped
+        inside another stopped inside the first, or inside its own entry set) still covers every finite
+        behaviour."""
+        for sig, a, *_ in self.store.get(loc, ()):
+            if self._contained(ld, xi, t_lo, sig, a):
+                return True
+        seeds = self.seeds.get(loc)
+        if seeds is None:
+            return False
+        # a long flowpipe re-seeds every few steps: compare the untimed rows with all of them at once, then test
+        # the times of the newest few that pass (measured: a stop is found at the newest or the next; where
+        # none is, hundreds can pass the untimed rows, and testing them all cost four times the search)
+        u = ld.untimed
+        passing = np.flatnonzero(np.all(xi[u] <= seeds.matrix()[:, u], axis=1))
+        return any(self._contained(ld, xi, t_lo, seeds.values[i], seeds.times[i]) for i in passing[::-1][:2])
 
     def _sticks_out(self, ld: _LocData, values: np.ndarray) -> bool:
         return bool(len(ld.inv_pos) and np.any(values[ld.inv_pos] > ld.loc.inv.g))
@@ -393,20 +445,13 @@ class Explorer:
                     continue
             if not empty(with_rows(f), ("forbidden", id(f))):
                 return Alarm(s.id, s.loc, t_lo, t_hi)
-        # 3. guards
-        for e, pos, neg in ld.guards:
+        # 3. guards: T_k misses a guard if it lies beyond one of the guard's facets (a comparison); otherwise it
+        # may hit it.  No LP here: a hit is only an over-approximation, and the cluster's hull is tested once,
+        # when it is emitted.  (An LP per step and guard cost a third of the search, and splitting clusters at
+        # the steps it proved empty bought no measurable precision.)
+        for e, neg in ld.guards:
             G = e.guard
-            hit = True
-            if len(G):
-                if np.any(-omega[neg] > G.g):
-                    hit = False
-                else:
-                    # rows of guard and invariant that cut T_k: with at most one, T_k meets the guard unless it lies
-                    # beyond that row, which the comparison above excludes; so no LP (and a hit is only ever an
-                    # over-approximation: the cluster's polytope is tested when it is emitted)
-                    cutting = int(np.sum(omega[pos] > G.g)) + (int(np.sum(omega[ld.inv_pos] > inv.g)) if sticks else 0)
-                    if cutting > 1:
-                        hit = not empty(with_rows(G), e.id)
+            hit = not (len(G) and np.any(-omega[neg] > G.g))
             c = clusters.get(("cluster", e.id))
             if hit:
                 if c is None:
@@ -441,7 +486,7 @@ class Explorer:
         inv, G = ld.loc.inv, e.guard
         P = self.poly(np.vstack([T.D, inv.G, G.G]), np.concatenate([omega, inv.g, G.g]), T.box(omega),
                       pool=ld.pools.setdefault(("edge", e.id), []))
-        if P.certified_empty(self._wit.get(e.id)):  # a point of one of the cluster's steps in the guard
+        if P.certified_empty(self._wit.get("any")):  # a point of the flowpipe's last test: only a hint
             return
         td = self.data(e.target)
         Dt = td.T.D

@@ -15,8 +15,9 @@ Every drawn region contains the projection of a computed set (so of every reacha
 
 What is drawn is the sets the search computed.  A successor dropped because it is contained (up to the
 global time) in an earlier set of its location is a time-shifted copy of states already drawn, and is not
-drawn again at its later time; so the panels over t show the explored sets, which at a given instant need
-not include every state reachable then (the SAFE proof does not need them to).
+drawn again at its later time, nor is the rest of a flowpipe stopped inside an explored set; so the panels
+over t show the explored sets, which at a given instant need not include every state reachable then (the
+SAFE proof does not need them to).
 """
 
 from __future__ import annotations

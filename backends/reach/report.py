@@ -33,6 +33,7 @@ def to_dict(r: Result, model_path: str | None = None, scenario: str | None = Non
         "contained": out.contained if out else 0,
         "merged": out.merged if out else 0,
         "time_widened": out.time_widened if out else 0,
+        "pruned": out.pruned if out else 0,
         "flowpipe_steps": out.steps if out else 0,
         "time_reached": out.time_reached if out else 0.0,
         "lps": r.stats.lps,
@@ -111,7 +112,8 @@ def to_text(r: Result, model_path: str | None = None, scenario: str | None = Non
     lines.append(f"  settings: horizon {d['horizon']:g} s, step {d['step']:g} s{coarse}, directions {d['directions']}")
     lines.append(f"  search: {d['symbolic_states']} symbolic states, {d['locations_visited']} of {d['locations']} "
                  f"locations visited, {d['jumps']} jumps, {d['contained']} contained, {d['merged']} merged, "
-                 f"{d['time_widened']} widened in time, {d['flowpipe_steps']} flowpipe steps, "
+                 f"{d['time_widened']} widened in time, {d['pruned']} flowpipes stopped inside an explored set, "
+                 f"{d['flowpipe_steps']} flowpipe steps, "
                  f"reached t = {d['time_reached']:.4g} s")
     lines.append(f"  LPs: {d['lps']} solved ({d['microseconds_per_lp']:.0f} us each), "
                  f"{d['support_values_from_kept_bases']} support values certified from kept bases; "

@@ -28,11 +28,12 @@ def violation(ex, out, loc: int, t: float, x: np.ndarray) -> float:
     """The least (over the recorded steps of loc whose time window holds t) largest excess of D x over omega,
     relative to the size of the terms; <= 0 means the point is covered.
 
-    When the search pruned a set as contained in a stored one that starts no later (out.contained > 0), the
-    pruned behaviours are covered as time-shifted copies of stored ones: then a step of loc that starts no
-    later than t counts (the model does not depend on absolute time)."""
+    When the search pruned a set as contained in a stored one that starts no later (out.contained > 0), or
+    stopped a flowpipe inside an explored set (out.pruned > 0), the pruned behaviours are covered as
+    time-shifted copies of explored ones: then a step of loc that starts no later than t counts (the model
+    does not depend on absolute time)."""
     best = np.inf
-    shifted = out.contained > 0
+    shifted = out.contained > 0 or out.pruned > 0
     for r in out.records:
         if r.loc != loc or r.t_lo - 1e-12 > t or (not shifted and t > r.t_hi + 1e-12):
             continue
