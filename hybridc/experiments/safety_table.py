@@ -48,7 +48,7 @@ ROWS: tuple[Row, ...] = (
     Row("p_moha_single", "P-MOHA (single mode)", "unsafe", model="models/acc/highway_smoha_none.ha"),
     Row("smoha_hit", "S-MOHA + HIT", "safe", model="models/acc/highway_smoha_hit.ha", cost=2),
     Row("mmoha_hit", "M-MOHA + HIT", "safe", generate=("--safety", "hit", "--t-headway", "2.0"), cost=4,
-        verify=("--coarsen", "8", "--coarse-budget", "150")),  # SAFE at 0.4 s (18,000 steps); 0.2 s does not finish
+        verify=("--coarsen", "8", "--coarse-budget", "150")),  # SAFE at 0.4 s (15,300 steps); 0.2 s needs 35,000
     Row("random_hit", "Random + HIT", "safe", model="models/acc/highway_random_hit.ha"),
     Row("pd_hit", "PD + HIT", "safe", model="models/acc/highway_pd_hit.ha", cost=2),
     Row("random_bd", "Random + BD", "safe", model="models/acc/highway_random_bd.ha"),
