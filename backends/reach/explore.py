@@ -5,7 +5,7 @@ runs until the set has certifiably left the invariant, or its earliest time pass
 horizon.  At every step k (template polyhedron T_k of Om_k, intersected with the invariant):
 
 - the forbidden set is tested: certified empty, or the search stops with an *alarm*;
-- each outgoing guard is tested: certified empty (a miss) or possibly hit;
+- each outgoing guard is tested: T_k beyond one of its facets (a miss) or possibly hit;
 - consecutive hits of one edge form a cluster (at most `cluster` steps); a closed cluster
   gives one successor: the template hull of its steps, intersected with invariant and
   guard, mapped through the reset, evaluated on the target's template and intersected with
@@ -13,9 +13,11 @@ horizon.  At every step k (template polyhedron T_k of Om_k, intersected with the
 - a successor contained in a stored set of its location (template values <= and time
   interval inside) is dropped; one overlapping in time with a waiting set is merged into it
   (template-wise max: an over-approximation);
+- a flowpipe whose exact-time set lies inside an explored set of its location (an entry set
+  or a re-seeded one, up to a later time shift) stops there;
 - a path longer than the jump bound makes the verdict UNKNOWN.
 
-Only certified tests prune: "empty", "misses", "contained", "left the invariant" all come
+Only certified tests prune: "empty", "misses", "contained", "stopped", "left the invariant" all come
 from lp.Polytope certificates or from comparing certified support values with exact bounds.
 """
 
