@@ -26,7 +26,8 @@ def add_commands(sub, add_model_options) -> None:
     v.add_argument("--refinements", type=int, default=2, help="automatic refinements after a false alarm (default 2)")
     v.add_argument("--time-limit", type=float, help="seconds; when it runs out the verdict is UNKNOWN")
     v.add_argument("--coarsen", type=float, default=4.0,
-                   help="first try this multiple of the step, on a budget (default 4; 1: only the given step)")
+                   help="first try this multiple of the step, on a budget, and twice it if that runs over "
+                        "(default 4; 1: only the given step)")
     v.add_argument("--coarse-budget", type=float, default=30.0,
                    help="the coarse try's budget: this many times horizon / its step flowpipe steps (default 30)")
     v.add_argument("--json", action="store_true", help="print the report as JSON")

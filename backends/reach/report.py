@@ -108,7 +108,7 @@ def to_text(r: Result, model_path: str | None = None, scenario: str | None = Non
     d = to_dict(r, model_path, scenario)
     lines = [f"{d['file'] or d['model']}{' (scenario ' + scenario + ')' if scenario else ''}: {d['verdict']}",
              f"  {d['reason']}"]
-    coarse = " (the coarse first attempt decided)" if r.attempts and r.attempts[-1].coarse else ""
+    coarse = " (a coarse attempt decided)" if r.attempts and r.attempts[-1].coarse else ""
     lines.append(f"  settings: horizon {d['horizon']:g} s, step {d['step']:g} s{coarse}, directions {d['directions']}")
     lines.append(f"  search: {d['symbolic_states']} symbolic states, {d['locations_visited']} of {d['locations']} "
                  f"locations visited, {d['jumps']} jumps, {d['contained']} contained, {d['merged']} merged, "

@@ -117,9 +117,12 @@ def verify(net: Network, settings: Settings | None = None, options: VerifyOption
                     warnings=list(problem.warnings), problem=problem)
     plans = _plans(problem, options)
     try:
-        for step, directions, cluster, merge, coarse, widen in plans:
+        i = 0
+        while i < len(plans):
+            step, directions, cluster, merge, coarse, widen = plans[i]
+            i += 1
             ta = time.monotonic()
-            budget = int(options.coarse_budget * problem.horizon / step) + 1 if coarse else None
+            budget = _budget(problem, options, step, plans[0][0]) if coarse else None
             opts = Options(step=step, directions=directions, cluster=cluster, merge=merge, reseed=options.reseed,
                            widen=options.widen if widen else 0, time_widen=widen, deadline=deadline,
                            record=options.record,
@@ -170,6 +173,9 @@ def verify(net: Network, settings: Settings | None = None, options: VerifyOption
                 result.reason = out.reason
             elif coarse:
                 result.reason = out.reason  # over budget or a jump bound at the coarse step: try the given one
+                if out.over_budget and i == 1 and problem.horizon / (2 * step) >= 20:
+                    # too many steps at this step: the given one needs more still, a coarser one fewer
+                    plans.insert(i, (2 * step, directions, cluster, merge, True, True))
             else:
                 result.reason = out.reason
                 break  # a jump bound: a smaller step only makes the paths longer
@@ -197,10 +203,18 @@ def verify(net: Network, settings: Settings | None = None, options: VerifyOption
     return result
 
 
+def _budget(problem: Problem, options: VerifyOptions, step: float, first: float) -> int:
+    """Flowpipe steps for a coarse attempt: `coarse_budget` horizons of the first coarse step; an attempt at a
+    coarser step after that one ran over (see verify) gets twice as many steps, in fewer horizons' worth."""
+    steps = int(options.coarse_budget * problem.horizon / first) + 1
+    return steps if step == first else 2 * steps
+
+
 def _plans(problem: Problem, options: VerifyOptions):
     """(step, directions, cluster, merge, coarse, widen) per attempt: a coarse try at `coarsen` times the step
-    (on a budget), the given step, then the refinements: first no merging of waiting sets (hulls over different
-    times are the usual cause of a false alarm), then each time half the step and half the cluster."""
+    (on a budget; if it runs over, verify inserts one at twice that step), the given step, then the
+    refinements: first no merging of waiting sets (hulls over different times are the usual cause of a false
+    alarm), then each time half the step and half the cluster."""
     step, dirs, cluster, merge = problem.step, problem.directions, options.cluster, options.merge
     plans = []
     if options.coarsen > 1 and problem.horizon / (step * options.coarsen) >= 20:

@@ -82,6 +82,33 @@ def test_a_coarse_attempt_over_its_budget_hands_over_to_the_given_step():
     assert r.verdict == SAFE and r.step == pytest.approx(0.1)
 
 
+# A clock opens a way out after 50 s; x in `away` grows to at most 51 before the horizon.  No flowpipe settles,
+# so the steps grow with horizon / step.
+CLOCKED = """
+automaton a {
+  var x
+  clock c
+  input u in [-1, 1]
+  location roam initial { flow x' = u  invariant -1 <= x & x <= 1 & c <= 80 }
+  location away { flow x' = 1 }
+  transition roam -> away when c >= 50
+}
+initial: x == 0 & c == 0
+forbidden: x >= 300
+analysis { horizon = 100, step = 0.1, directions = oct }
+"""
+
+
+def test_a_coarse_attempt_over_its_budget_is_followed_by_a_coarser_one():
+    """Over budget at 4x the step (151 steps for about 230), the checker tries 8x (302 steps for about 120)
+    before the given step: more steps would not fit where fewer did not."""
+    r = verify(loads(CLOCKED), options=VerifyOptions(coarse_budget=0.6))
+    first, second = r.attempts[:2]
+    assert first.coarse and first.status == "unknown" and "over its budget" in first.reason
+    assert second.coarse and second.step == pytest.approx(0.8)
+    assert r.verdict == SAFE and r.step == pytest.approx(0.8) and len(r.attempts) == 2
+
+
 def test_a_coarse_safe_is_reported_with_its_step():
     r = verify(loads(SLOW_FOLLOWER))
     assert r.verdict == SAFE
