@@ -68,6 +68,31 @@ def test_growing_the_initial_set_never_turns_unsafe_into_safe(x_obs):
     assert wide.verdict != SAFE  # x0 = 1 stops at 10 > x_obs
 
 
+def _disturbed_brake(x_obs: float, w: float) -> str:
+    """The braking car with a bounded disturbance on its deceleration: it stops after 36 / (2 (2 - w)) m at most."""
+    return f"""
+automaton car {{
+  var x
+  var v
+  input w in [{-w!r}, {w!r}]
+  location brake initial {{ flow x' = v, v' = -2 + w  invariant v >= 0 }}
+}}
+initial: x == 0 & v == 6
+forbidden: x >= {x_obs!r}
+analysis {{ horizon = 5, step = 0.05, directions = box }}
+"""
+
+
+@pytest.mark.parametrize("x_obs", [10.0, 11.5])
+def test_growing_the_input_set_never_turns_unsafe_into_safe(x_obs):
+    """With |w| <= 0.1 the car stops within 9.48 m, with |w| <= 0.5 within 12 m: past both obstacles."""
+    narrow, wide = run(_disturbed_brake(x_obs, 0.1), refinements=0), run(_disturbed_brake(x_obs, 0.5), refinements=0)
+    order = {UNSAFE: 0, UNKNOWN: 1, SAFE: 2}
+    assert order[wide.verdict] <= order[narrow.verdict]
+    assert wide.verdict != SAFE
+    assert narrow.verdict == SAFE  # so the comparison above has something to compare
+
+
 def test_time_limit_gives_unknown_never_safe():
     r = run(SLOW_FOLLOWER, time_limit=1e-4)
     assert r.verdict == UNKNOWN
