@@ -590,7 +590,6 @@ def _models():
 
 
 def _exporter():
-    pytest.importorskip("hybridc.backends.spaceex.export", reason="the SpaceEx exporter does not exist yet")
     from hybridc.backends import registry
 
     return registry.get("spaceex")
@@ -659,8 +658,8 @@ def test_input_belongs_to_the_reader_that_bounds_it(tmp_path):
 
 @pytest.mark.parametrize("xml, cfg", SPACEEX_FILES, ids=[x for x, _ in SPACEEX_FILES])
 def test_imported_networks_print_as_ha_that_reads_back(xml, cfg):
-    printer = pytest.importorskip("hybridc.ir.printer")
     from hybridc.api import loads
+    from hybridc.ir import printer
     from hybridc.ir.semantics import explain_difference, semantically_equal
 
     net, _ = load(xml, cfg)
