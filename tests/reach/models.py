@@ -53,3 +53,21 @@ initial: 0 <= x <= {x0_hi!r} & v == 6
 forbidden: x >= x_obs
 analysis {{ horizon = 5, step = 0.05, directions = box }}
 """
+
+
+def clocked_way_out(x_forbidden: float) -> str:
+    """x drifts in [-1, 1]; a clock opens a way out after 50 s into `away`, where x grows by 1 a second (to at
+    most 51 before the horizon).  The clock keeps growing, so no later set lies inside an earlier one."""
+    return f"""
+automaton a {{
+  var x
+  clock c
+  input u in [-1, 1]
+  location roam initial {{ flow x' = u  invariant -1 <= x & x <= 1 & c <= 80 }}
+  location away {{ flow x' = 1 }}
+  transition roam -> away when c >= 50
+}}
+initial: x == 0 & c == 0
+forbidden: x >= {x_forbidden!r}
+analysis {{ horizon = 100, step = 0.1, directions = oct }}
+"""

@@ -10,6 +10,7 @@ from hybridc.backends.reach.problem import build
 from hybridc.backends.reach.verify import SAFE, UNSAFE, verify
 
 from .helpers import affine_run, explore, problem_of, violation
+from .models import clocked_way_out
 
 # x drifts with any input in [-1, 1] and is held in [-1, 1] by the invariant: after a second every re-seeded
 # set is the whole interval, so the flowpipe repeats itself until the horizon unless it is stopped.
@@ -25,19 +26,7 @@ analysis { horizon = 100, step = 0.1, directions = oct }
 """
 
 # The same, with a clock that opens a way out after 50 s into a location where x runs away.
-LATE = """
-automaton a {
-  var x
-  clock c
-  input u in [-1, 1]
-  location roam initial { flow x' = u  invariant -1 <= x & x <= 1 & c <= 80 }
-  location away { flow x' = 1 }
-  transition roam -> away when c >= 50
-}
-initial: x == 0 & c == 0
-forbidden: x >= 3
-analysis { horizon = 100, step = 0.1, directions = oct }
-"""
+LATE = clocked_way_out(3.0)
 
 
 def _explore(text: str, prune: bool):

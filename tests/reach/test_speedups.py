@@ -12,7 +12,7 @@ from hybridc.backends.reach.plot import polygon
 from hybridc.backends.reach.templates import box_and_octagon
 from hybridc.backends.reach.verify import SAFE, VerifyOptions, verify
 
-from .models import SLOW_FOLLOWER
+from .models import SLOW_FOLLOWER, clocked_way_out
 from .test_lp import exact_max
 
 
@@ -82,21 +82,8 @@ def test_a_coarse_attempt_over_its_budget_hands_over_to_the_given_step():
     assert r.verdict == SAFE and r.step == pytest.approx(0.1)
 
 
-# A clock opens a way out after 50 s; x in `away` grows to at most 51 before the horizon.  No flowpipe settles,
-# so the steps grow with horizon / step.
-CLOCKED = """
-automaton a {
-  var x
-  clock c
-  input u in [-1, 1]
-  location roam initial { flow x' = u  invariant -1 <= x & x <= 1 & c <= 80 }
-  location away { flow x' = 1 }
-  transition roam -> away when c >= 50
-}
-initial: x == 0 & c == 0
-forbidden: x >= 300
-analysis { horizon = 100, step = 0.1, directions = oct }
-"""
+# No flowpipe settles (the clock grows), so the steps grow with horizon / step; x stays below 51.
+CLOCKED = clocked_way_out(300.0)
 
 
 def test_a_coarse_attempt_over_its_budget_is_followed_by_a_coarser_one():
