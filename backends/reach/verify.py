@@ -116,13 +116,14 @@ def verify(net: Network, settings: Settings | None = None, options: VerifyOption
     result = Result(UNKNOWN, "", problem.name, problem.horizon, problem.step, problem.directions, 0.0,
                     warnings=list(problem.warnings), problem=problem)
     plans = _plans(problem, options)
+    coarse_steps = int(options.coarse_budget * problem.horizon / plans[0][0]) + 1  # the first coarse try's budget
     try:
         i = 0
         while i < len(plans):
             step, directions, cluster, merge, coarse, widen = plans[i]
             i += 1
             ta = time.monotonic()
-            budget = _budget(problem, options, step, plans[0][0]) if coarse else None
+            budget = coarse_steps if coarse else None
             opts = Options(step=step, directions=directions, cluster=cluster, merge=merge, reseed=options.reseed,
                            widen=options.widen if widen else 0, time_widen=widen, deadline=deadline,
                            record=options.record,
@@ -174,8 +175,10 @@ def verify(net: Network, settings: Settings | None = None, options: VerifyOption
             elif coarse:
                 result.reason = out.reason  # over budget or a jump bound at the coarse step: try the given one
                 if out.over_budget and i == 1 and problem.horizon / (2 * step) >= 20:
-                    # too many steps at this step: the given one needs more still, a coarser one fewer
+                    # too many steps at this step: the given one needs more still, a coarser one fewer (given
+                    # twice the steps, in fewer horizons' worth)
                     plans.insert(i, (2 * step, directions, cluster, merge, True, True))
+                    coarse_steps *= 2
             else:
                 result.reason = out.reason
                 break  # a jump bound: a smaller step only makes the paths longer
@@ -201,13 +204,6 @@ def verify(net: Network, settings: Settings | None = None, options: VerifyOption
     result.stats = total
     result.seconds = time.monotonic() - t0
     return result
-
-
-def _budget(problem: Problem, options: VerifyOptions, step: float, first: float) -> int:
-    """Flowpipe steps for a coarse attempt: `coarse_budget` horizons of the first coarse step; an attempt at a
-    coarser step after that one ran over (see verify) gets twice as many steps, in fewer horizons' worth."""
-    steps = int(options.coarse_budget * problem.horizon / first) + 1
-    return steps if step == first else 2 * steps
 
 
 def _plans(problem: Problem, options: VerifyOptions):
