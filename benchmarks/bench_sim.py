@@ -12,9 +12,10 @@ Reported (the issue's targets in brackets):
 2. accuracy against a closed form (the Helly law behind a constant-speed leader): both errors
    (the accuracy measure: max |gap error| in m over 600 s);
 3. a batch of N runs from the initial set with random leader inputs on 2 worker processes
-   (10,000 in < 60 s): vectorised (the default), one by one (the first 2,000 runs), and solve_ivp
-   on the same runs with the same workers and the same per-run summaries (all N unless --ivp-runs);
-   then solve_ivp's step cap (0.5 s on the ivp path) against larger ones and none, on 200 runs.
+   (10,000 in < 60 s), and solve_ivp on the same runs with the same workers and the same per-run
+   summaries (all N unless --ivp-runs); then solve_ivp's step cap (0.5 s on the ivp path) against
+   larger ones and none, on 200 runs in this process (no workers: the exact side's share of a
+   pool's start would otherwise count).
 Timings are CPU medians of repeated runs in this process, the two integrators' repetitions
 interleaved; the batch: wall clock and CPU time (this process and its workers: on a shared
 machine the wall clock follows the neighbours, the CPU time much less).  BLAS threads compete
@@ -127,7 +128,7 @@ def accuracy(repeat: int) -> None:
         print(f"   {integ:<10} error {err:.2e} m   CPU {t * 1e3:.2f} ms")
 
 
-def timed_batch(sm, n: int, jobs: int, vec: bool = True, **settings) -> tuple[list[dict], float, float]:
+def timed_batch(sm, n: int, jobs: int, **settings) -> tuple[list[dict], float, float]:
     """run_batch's rows, wall time and CPU time: this process's and its workers' (run_batch joins
     its pool before it returns, so the workers are counted), which the machine's load barely changes."""
     def cpu() -> float:
@@ -135,7 +136,7 @@ def timed_batch(sm, n: int, jobs: int, vec: bool = True, **settings) -> tuple[li
         return a.ru_utime + a.ru_stime + b.ru_utime + b.ru_stime
 
     c0, t0 = cpu(), time.perf_counter()
-    rows = run_batch(sm, n, 1, settings=dict(settings, horizon=60.0), jobs=jobs, vectorise=vec)
+    rows = run_batch(sm, n, 1, settings=dict(settings, horizon=60.0), jobs=jobs)
     return rows, time.perf_counter() - t0, cpu() - c0
 
 
@@ -155,15 +156,8 @@ def batch(sm, runs: int, jobs: int, ivp_runs: int, cap_runs: int) -> None:
     print(f"3. batch: {runs} runs of 60 s, initial states drawn from the set, random leader inputs, {jobs} workers "
           f"(load {load:.1f}); CPU = this process + its workers")
     rows, wall, cpu = timed_batch(sm, runs, jobs)
-    print(f"   exact, vectorised    {wall:8.2f} s wall {cpu:8.2f} s CPU ({cpu / runs * 1e3:.2f} ms per run); "
+    print(f"   exact                {wall:8.2f} s wall {cpu:8.2f} s CPU ({cpu / runs * 1e3:.2f} ms per run); "
           f"collisions: {sum(bool(r.get('collision')) for r in rows)}; statuses: {sorted({r['status'] for r in rows})}")
-    n_one = min(2000, runs)
-    one, wall_one, cpu_one = timed_batch(sm, n_one, jobs, vec=False)
-    same, d = agree(rows[:n_one], one)
-    print(f"   exact, one by one    {wall_one:8.2f} s wall {cpu_one:8.2f} s CPU "
-          f"({cpu_one / n_one * 1e3:.2f} ms per run) on the first {n_one}; "
-          f"vectorised is {cpu_one / n_one / (cpu / runs):.2f}x faster (CPU); same statuses and jumps: {same}; "
-          f"max |min_gap difference| {d:.1e} m")
     # the baseline on the same runs (all of them unless --ivp-runs), with the same workers and summaries
     n_ivp = min(ivp_runs or runs, runs)
     ex, wall_ex, cpu_ex = (rows, wall, cpu) if n_ivp == runs else timed_batch(sm, n_ivp, jobs)
@@ -174,7 +168,7 @@ def batch(sm, runs: int, jobs: int, ivp_runs: int, cap_runs: int) -> None:
           f"({cpu_ivp / n_ivp * 1e3:.2f} ms per run) on {which} runs (the ivp path: DOP853, rtol 1e-10, "
           f"atol 1e-12, max step 0.5 s)")
     if n_ivp != runs:
-        print(f"   exact, vectorised    {wall_ex:8.2f} s wall {cpu_ex:8.2f} s CPU on those {n_ivp} runs")
+        print(f"   exact                {wall_ex:8.2f} s wall {cpu_ex:8.2f} s CPU on those {n_ivp} runs")
     print(f"   ratio {cpu_ivp / cpu_ex:.1f}x (CPU), {wall_ivp / wall_ex:.1f}x (wall); same statuses and jumps: {same}; "
           f"max |min_gap difference| {d:.1e} m (load {os.getloadavg()[0]:.1f})")
     if n_ivp == runs and runs >= 1000:  # the load may have changed during the baseline: the exact batch again
@@ -184,11 +178,13 @@ def batch(sm, runs: int, jobs: int, ivp_runs: int, cap_runs: int) -> None:
     # solve_ivp's step cap is for robustness (a dip shorter than a step can be missed), not accuracy:
     # what it costs, and the accuracy without it, on the first cap_runs runs (both sides on those runs)
     n_cap = min(cap_runs, runs)
-    ex, _, cpu_ex = timed_batch(sm, n_cap, jobs)
-    print(f"   solve_ivp's largest step, on the first {n_cap} runs (exact: {cpu_ex / n_cap * 1e3:.2f} ms CPU per run):")
+    timed = [timed_batch(sm, n_cap, 1) for _ in range(3)]
+    ex, cpu_ex = timed[0][0], statistics.median(c for _, _, c in timed)
+    print(f"   solve_ivp's largest step, on the first {n_cap} runs, no workers (exact: {cpu_ex / n_cap * 1e3:.2f} ms "
+          "CPU per run, median of 3):")
     first = None
     for cap in CAPS:
-        ref, _, cpu_ivp = timed_batch(sm, n_cap, jobs, integrator="ivp", max_step=cap)
+        ref, _, cpu_ivp = timed_batch(sm, n_cap, 1, integrator="ivp", max_step=cap)
         first = first or cpu_ivp
         same, d = agree(ex, ref)
         print(f"     max step {cap:>4} s: {cpu_ivp / n_cap * 1e3:6.2f} ms CPU per run ({cpu_ivp / first:.2f} of the "

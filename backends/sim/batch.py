@@ -2,9 +2,10 @@
 
 Run i draws its initial state with the generator seeded by (seed, i) and its random inputs
 with seeds derived from the same pair, so any row can be replayed alone (`run_one`).
-Runs are spread over worker processes (fork, so the compiled model is shared, not pickled);
-each worker simulates its chunk vectorised (run_vectorised: the flows of runs in the same
-location are advanced together) or, with vectorise=False, one run after the other.
+Runs are spread over worker processes (fork, so the compiled model is shared, not pickled),
+each of which simulates its chunks one run after the other.  (The flows of runs in the same
+location used to be advanced together, as arrays; since the flow and its event search are
+compiled, a run's flow costs less than grouping them did: docs/simulator.md, Performance.)
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 from hybridc import diagnostics as D
-from hybridc.backends.sim.engine import IvpFlow
+from hybridc.backends.sim.engine import IvpFlow, compile_now
 from hybridc.backends.sim.initial import initial_state
 from hybridc.backends.sim.inputs import make_plan
 from hybridc.backends.sim.model import SimModel
@@ -28,8 +29,8 @@ from hybridc.backends.sim.summary import summarize
 COLUMNS = ("run", "status", "collision", "collision_time", "min_gap", "min_gap_time", "min_ttc", "max_deceleration",
            "mean_abs_jerk", "jumps", "safety_entries", "time_in_safety", "min_forbidden_margin", "end_time")
 
-CHUNKS = 16      # a batch is cut into this many chunks (each one vectorised), spread over the workers,
-MAX_CHUNK = 500  # of at most this many runs (the runs of a chunk are in memory together)
+CHUNKS = 16      # a batch is cut into this many chunks, spread over the workers (balance),
+MAX_CHUNK = 500  # of at most this many runs (a chunk's rows come back together)
 _JOB: dict = {}  # the job a forked worker runs (set before the pool starts)
 
 
@@ -69,81 +70,15 @@ def run_one(sm: SimModel, i: int, seed: int, init: dict, specs: dict, settings: 
     return _fill(sm, row, trace, z0)
 
 
-_ERRORS = (ZeroDivisionError, OverflowError, ValueError, FloatingPointError)
-
-
-def run_vectorised(sm: SimModel, indices, seed: int, init: dict, specs: dict, settings: dict,
-                   default: str | None) -> list[dict]:
-    """Runs `indices` together, with the same rows as run_one (to rounding).
-
-    Every run is a generator (Run.steps) that stops at each stretch of exact flow; in each round,
-    the pending flows of runs in the same location with the same watches (same flow, same stack)
-    are advanced by one AffineFlow.advance_many, and each run then makes its own decisions (jumps,
-    inputs, projections) up to its next flow.  So runs are vectorised while their location
-    sequences agree and split into groups as they diverge; a run alone in its group flows alone.
-    """
-    rows: dict[int, dict] = {}
-    live: dict[int, tuple] = {}      # i -> (generator, z0, run)
-    pending: dict[int, object] = {}  # i -> FlowRequest
-
-    def send(i: int, value) -> None:
-        gen, z0, r = live[i]
-        try:
-            req = next(gen) if value is None else gen.send(value)
-        except StopIteration as stop:
-            del live[i]
-            _fill(sm, rows[i], stop.value, z0)
-        except D.DiagnosticError as exc:
-            del live[i]
-            rows[i].update(status="error", error=exc.diagnostics[0].message)
-        else:
-            pending[i] = req
-
-    for i in indices:
-        row, started = _start(sm, i, seed, init, specs, settings, default)
-        rows[i] = row
-        if started is not None:
-            r, z0, loc0 = started
-            live[i] = (r.steps(z0, loc0), z0, r)
-            send(i, None)
-    while pending:
-        groups: dict[tuple, list[int]] = {}
-        for i, req in pending.items():
-            groups.setdefault((id(req.flow), id(req.stacked)), []).append(i)
-        for ids in groups.values():
-            reqs = [pending.pop(i) for i in ids]
-            q, grid = reqs[0], live[ids[0]][2].grid
-            results: list = []
-            if len(reqs) > 1 and q.stacked is not None:
-                try:
-                    results = q.flow.advance_many([(r.t, r.z, r.t_stop, r.theta) for r in reqs], q.watches, grid,
-                                                  q.stacked)
-                except _ERRORS:
-                    results = []  # find out which run raised: one by one
-            if not results:
-                for r in reqs:
-                    try:
-                        results.append(r.flow.advance(r.t, r.z, r.t_stop, r.watches, grid, r.stacked, r.theta))
-                    except _ERRORS as exc:
-                        results.append(exc)
-            for i, res in zip(ids, results, strict=True):
-                send(i, res)
-    return [rows[i] for i in indices]
-
-
 def _chunk(bounds: tuple[int, int]) -> list[dict]:
     j = _JOB
     args = (j["seed"], j["init"], j["specs"], j["settings"], j["default"])
-    if j["vectorise"]:
-        return run_vectorised(j["sm"], list(range(*bounds)), *args)
     return [run_one(j["sm"], i, *args) for i in range(*bounds)]
 
 
 def run_batch(sm: SimModel, n: int, seed: int, init: dict | None = None, specs: dict | None = None,
-              settings: dict | None = None, jobs: int | None = None, default: str | None = "random",
-              vectorise: bool = True) -> list[dict]:
-    """n runs; `settings` are Settings fields except seed (horizon is required).  `vectorise`:
-    advance the flows of runs in the same location together (run_vectorised), else one by one."""
+              settings: dict | None = None, jobs: int | None = None, default: str | None = "random") -> list[dict]:
+    """n runs; `settings` are Settings fields except seed (horizon is required)."""
     settings = dict(settings or {})
     settings.setdefault("dense", True)
     Settings(seed=0, **settings).check()
@@ -153,9 +88,8 @@ def run_batch(sm: SimModel, n: int, seed: int, init: dict | None = None, specs: 
     initial_state(sm, init, plan.values(0.0), np.random.default_rng(0))
     jobs = jobs or min(2, os.cpu_count() or 1)
     _warm(sm, settings)
-    _JOB.update(sm=sm, seed=seed, init=init, specs=specs, settings=settings, default=default, vectorise=vectorise)
-    # chunks depend on n only, not on jobs: a vectorised chunk's rounding depends on which runs
-    # flow together, so this keeps the rows identical whatever the number of workers
+    _JOB.update(sm=sm, seed=seed, init=init, specs=specs, settings=settings, default=default)
+    # every row depends on its run's index only, so the chunks do not change the rows
     step = max(1, min(math.ceil(n / CHUNKS), MAX_CHUNK))
     chunks = [(a, min(n, a + step)) for a in range(0, n, step)]
     if jobs <= 1 or n < 8 or "fork" not in mp.get_all_start_methods():
@@ -169,9 +103,11 @@ def run_batch(sm: SimModel, n: int, seed: int, init: dict | None = None, specs: 
 
 def _warm(sm: SimModel, settings: dict) -> None:
     """Load and build, before forking, what every worker would otherwise load or build for itself
-    (about 0.15 s of CPU each): scipy's root finder (the summary's) and integrator, and the flow of
-    every location (its matrix exponential)."""
+    (about 0.15 s of CPU each): scipy's root finder (the summary's) and integrator, the compiled event
+    searches, and the flow of every location (its matrix exponential)."""
     import scipy.optimize  # noqa: F401
+
+    compile_now()
 
     cfg = Settings(seed=0, **settings)
     for L in sm.locations:

@@ -25,19 +25,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from hybridc.backends.sim.events import (
-    _JF,
-    K,
-    first_all,
-    first_root,
-    lower_bounds,
-    lower_bounds_and_tails,
-    lower_bounds_many_and_tails,
-    scaled_lower_bounds,
-)
+from hybridc.backends.sim.events import K, flow_scan
 from hybridc.backends.sim.model import Row
-
-SIMULTANEOUS = 1e-9  # s: watches firing this close together fire together
 
 
 @dataclass
@@ -100,21 +89,7 @@ class AffineFlow:
         self.still = np.flatnonzero(~M.any(axis=1))
         self.phi[self.still] = np.eye(M.shape[0])[self.still]
         self._stacks: dict[int, tuple] = {}
-        # per-step constants of the whole scan step
-        self.dinv = (1.0 / d).tolist()
-        self._trunc_full = self._trunc(self.h) if math.isfinite(self.h) else (0.0, 0.0)
-        self._hp_full = self.h ** _JF[3:] if math.isfinite(self.h) else None
-
-    def _trunc(self, h: float) -> tuple[float, float]:
-        """Tail factors: |remainder| <= factor * ||w D||_1 ||D^-1 z||_inf, for the value and its derivative.
-
-        sum_{j>K} ||B^j|| h^j / j! <= ||B^(K+1)|| h^(K+1) / (K+1)! / (1 - ||B|| h / (K+2)),
-        and the derivative's tail is at most (K+1)/h (1 + ||B|| h) times that; ||B|| h <= (K+2)/2.
-        """
-        if self.tail_norm == 0.0:
-            return 0.0, 0.0
-        f = self.tail_norm * h ** (K + 1) / (1.0 - self.norm * h / (K + 2))
-        return f, f * (K + 1) / h * (1.0 + self.norm * h)
+        self.dinv = 1.0 / d
 
     def state_at(self, z0: np.ndarray, s: float) -> np.ndarray:
         """z(s) from z(0) by a fresh matrix exponential (a reference for tests)."""
@@ -145,184 +120,19 @@ class AffineFlow:
         """Flow from (t0, z0) to the first watched event or t_stop.  `theta`: the watches' thresholds
         (default: read from the watches now)."""
         st = stacked or Stack(watches)
-        W, sig = st.W, st.sig
-        if W is not None:
+        if st.W is not None:
             WP, wn = self._rows(st)
-            sth = sig * (st.theta(watches) if theta is None else theta)
-        out = Advance(t_stop, z0, [])
-        t, z = t0, z0
-        dinv = self.dinv
-        while t < t_stop:
-            h = min(self.h, t_stop - t)
-            best, hits = math.inf, []
-            if W is not None:
-                C = (WP @ z).reshape(-1, K + 1)              # (rows, K+1): p_i(s) = sum_j C_ij s^j
-                C[:, 0] -= sth
-                f, df = self._trunc_full if h == self.h else self._trunc(h)
-                zn = max(abs(x * y) for x, y in zip(z.tolist(), dinv, strict=True))  # ||D^-1 z||_inf
-                trunc, dtrunc = wn * (zn * f), wn * (zn * df)
-                lb, cubic = lower_bounds_and_tails(C, h, trunc, self._hp_full if h == self.h else None)
-                cand = _candidates(st, (lb > st.thr).tolist())
-                if cand:
-                    best, hits = _scan(st, watches, cand, C, lb, h, trunc, dtrunc, cubic)
-            end = best if hits else h
-            V = None
-            if hits or len(grid) and grid[-1] >= t:
-                V = self.P @ z                               # (K+1, N): z(t + s) = sum V_j s^j
-                _samples(out, grid, t, t + end, V)
-            if hits:
-                out.t, out.z, out.hits = t + best, _poly(V, best), hits
-                return out
-            if h == self.h:
-                z = self.phi @ z
-            else:
-                z = _poly(self.P @ z if V is None else V, h)
-            t = t + h if h < t_stop - t else t_stop
-        out.t, out.z = t_stop, z
-        return out
-
-    def advance_many(self, starts: list[tuple[float, np.ndarray, float, np.ndarray]], watches: list[Watch],
-                     grid: np.ndarray, stacked: Stack) -> list[Advance]:
-        """`advance` for several runs with the same watches at once: starts are (t0, z0, t_stop, theta).
-
-        Per scan step, the Taylor coefficients of every row of every run, their tails and their
-        lower bounds are one array operation for all runs, and so is e^{M h} z for the runs that
-        take a whole step; only a run whose bounds admit an event is searched on its own (the same
-        search as `advance`).  Results equal `advance`'s run by run, up to rounding.
-        """
-        st = stacked
-        if st.W is None:
-            return [self.advance(t0, z0, ts, watches, grid, st, th) for t0, z0, ts, th in starts]
-        WP, wn = self._rows(st)
-        outs = [Advance(ts, z0, []) for _, z0, ts, _ in starts]
-        T = np.array([s[0] for s in starts], dtype=float)
-        TS = np.array([s[2] for s in starts], dtype=float)
-        Z = np.array([s[1] for s in starts], dtype=float)
-        STH = st.sig * np.array([s[3] for s in starts], dtype=float)
-        rows = st.W.shape[0]
-        active = np.flatnonzero(T < TS)
-        for r in np.flatnonzero(T >= TS).tolist():
-            outs[r].t, outs[r].z = float(TS[r]), Z[r].copy()
-        g_end = grid[-1] if len(grid) else -math.inf
-        while active.size:
-            t, ts, z = T[active], TS[active], Z[active]
-            h = np.minimum(self.h, ts - t)
-            C = (z @ WP.T).reshape(len(active), rows, K + 1)
-            C[:, :, 0] -= STH[active]
-            f, df = self._trunc_many(h)
-            zn = np.max(np.abs(z / self.d), axis=1)
-            trunc, dtrunc = (zn * f)[:, None] * wn, (zn * df)[:, None] * wn
-            lb, cubic = lower_bounds_many_and_tails(C, h, trunc)
-            excl = lb > st.thr
-            if len(st.spans) > 1:
-                some = np.logical_or.reduceat(excl, st.starts, axis=1)
-                every = np.logical_and.reduceat(excl, st.starts, axis=1)
-                poss = np.where(st.is_all, ~some, ~every)
-            else:
-                poss = ~(excl.any(axis=1) if st.is_all[0] else excl.all(axis=1))[:, None]
-            busy = poss.any(axis=1).tolist()
-            whole = h == self.h
-            znew = z @ self.phi.T
-            done = np.zeros(len(active), dtype=bool)
-            hl, tl, tsl = h.tolist(), t.tolist(), ts.tolist()
-            for i, r in enumerate(active.tolist()):
-                best, hits = math.inf, []
-                if busy[i]:
-                    best, hits = _scan(st, watches, np.flatnonzero(poss[i]).tolist(), C[i], lb[i], hl[i],
-                                       trunc[i], dtrunc[i], cubic[i])
-                end = best if hits else hl[i]
-                V = None
-                if hits or g_end >= tl[i]:
-                    V = self.P @ z[i]
-                    _samples(outs[r], grid, tl[i], tl[i] + end, V)
-                if hits:
-                    outs[r].t, outs[r].z, outs[r].hits = tl[i] + best, _poly(V, best), hits
-                    done[i] = True
-                    continue
-                if not whole[i]:
-                    znew[i] = _poly(self.P @ z[i] if V is None else V, hl[i])
-                T[r] = tl[i] + hl[i] if hl[i] < tsl[i] - tl[i] else tsl[i]
-                if T[r] >= tsl[i]:
-                    outs[r].t, outs[r].z = float(T[r]), znew[i].copy()
-                    done[i] = True
-            Z[active] = znew
-            active = active[~done]
-        return outs
-
-    def _trunc_many(self, h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """`_trunc` for an array of steps."""
-        if self.tail_norm == 0.0:
-            return np.zeros_like(h), np.zeros_like(h)
-        f = self.tail_norm * h ** (K + 1) / (1.0 - self.norm * h / (K + 2))
-        return f, f * (K + 1) / h * (1.0 + self.norm * h)
-
-
-def _candidates(st: Stack, excl: list[bool]) -> list[int]:
-    """Watches not ruled out on the interval: an "all" watch is ruled out if one of its rows stays
-    above its slack, an "any" watch if every row stays positive (`excl`: the rows that do).
-    Plain lists: a few watches of a few rows each, where numpy's per-call cost dominates."""
-    out = []
-    for k, (i0, i1) in enumerate(st.spans):
-        ex = excl[i0:i1]
-        if not (any(ex) if st.is_all_l[k] else all(ex)):
-            out.append(k)
-    return out
-
-
-def _scan(st: Stack, watches: list[Watch], cand: list[int], C: np.ndarray, lb: np.ndarray, h: float,
-          trunc: np.ndarray, dtrunc: np.ndarray, cubic: np.ndarray | None = None) -> tuple[float, list[int]]:
-    """The first firing time in [0, h] among the candidate watches and the watches that fire then.
-
-    A watch has a few rows, so its bounds and decisions are plain Python floats (a numpy call on a
-    handful of numbers costs more than the arithmetic).  `cubic`: the rows' cubic tails on [0, h]
-    (events.lower_bounds_and_tails), for an O(1) bound on a shorter interval before the full one."""
-    best, found = math.inf, []
-    if len(cand) > 1:  # the likeliest first firing first: the others are then bounded on a shorter interval
-        est = _estimates(C, st.thr, h)
-        cand = sorted(cand, key=lambda k: max(est[slice(*st.spans[k])]) if st.is_all_l[k]
-                      else min(est[slice(*st.spans[k])]))
-    lb_at, lb_hi = h, None  # the rows' lower bounds on [0, lb_at], computed when first needed
-    trl, dtrl = trunc.tolist(), dtrunc.tolist()
-    lbl = None
-    for k in cand:
-        i0, i1 = st.spans[k]
-        hi = min(h, best + SIMULTANEOUS)
-        Ck = C[i0:i1]
-        trk = trl[i0:i1]
-        if hi < 0.9 * h:  # an earlier watch fires before h: bound this one again on [0, hi]
-            if lb_at != hi:  # O(1) per row, from the tails on [0, h]
-                lb_hi = (scaled_lower_bounds(C, hi, h, cubic, trunc) if cubic is not None
-                         else lower_bounds(C, hi, trunc)).tolist()
-                lb_at = hi
-            lbk = lb_hi[i0:i1]
-            if _excluded(st.is_all_l[k], lbk, st.thr_l[i0:i1]):
-                continue
+            sth = st.sig * (st.theta(watches) if theta is None else theta)
+            spans, is_all, thr, slack = st.spans_a, st.is_all, st.thr, st.slack
         else:
-            if lbl is None:
-                lbl = lb.tolist()
-            lbk = lbl[i0:i1]
-        s = _first(watches[k].kind, Ck, lbk, hi, trk, dtrl[i0:i1], st.slack_l[i0:i1])
-        if s is not None:
-            found.append((s, k))
-            best = min(best, s)
-    return best, [k for s, k in found if s <= best + SIMULTANEOUS]
-
-
-def _estimates(C: np.ndarray, thr: np.ndarray, h: float) -> list[float]:
-    """A guess per row (only for the order of the search, never for a decision) of when it reaches
-    its threshold: its linear extrapolation (0 if it is there, h + the distance if it moves away).
-    An "all" watch waits for its latest row, an "any" watch for its earliest."""
-    q0, q1 = C[:, 0] - thr, C[:, 1]
-    down = q1 < 0.0
-    est = np.where(down, q0 / np.where(down, -q1, 1.0), h + q0)
-    return np.where(q0 <= 0.0, 0.0, est).tolist()
-
-
-def _excluded(is_all: bool, lb: list[float], thr: list[float]) -> bool:
-    """A watch is ruled out: an "all" watch when one row stays above its threshold, an "any" watch
-    when every row does."""
-    above = (x > y for x, y in zip(lb, thr, strict=True))
-    return any(above) if is_all else all(above)
+            WP, wn, sth, spans, is_all, thr, slack = _NO_ROWS[self.M.shape[0]]
+        t, z, hits, i0, ns, Zs = flow_scan(float(t0), z0, float(t_stop), self.h, self.phi, self.P, WP, wn, sth,
+                                          self.dinv, self.tail_norm, self.norm, spans, is_all, thr, slack, grid)
+        out = Advance(t, z, hits.tolist())
+        if ns:
+            out.sample_t.append(grid[i0:i0 + ns])
+            out.sample_z.append(Zs[:ns])
+        return out
 
 
 def _norm(A: np.ndarray) -> float:
@@ -351,32 +161,6 @@ def _step(norms: list[float], tail_norm: float, norm: float) -> float:
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if ok(mid) else (lo, mid)
     return lo
-
-
-def _first(kind: str, C: np.ndarray, lb: list[float], hi: float, trunc: list[float], dtrunc: list[float],
-           slack: list[float]) -> float | None:
-    rows = range(len(lb))
-    if kind == "all":
-        if any(x > y for x, y in zip(lb, slack, strict=True)):
-            return None
-        # rows nearest to staying above their slack first: the likeliest to have no root (then the
-        # conjunction has none) or the latest one (which is where it can first hold)
-        return first_all(C, 0.0, hi, trunc, dtrunc, slack, first_by=lb)
-    cand = [i for i in rows if lb[i] <= 0.0]
-    if len(cand) > 1:
-        # the likeliest to cross first (a linear extrapolation) first, which shortens the others' search
-        q = C[:, :2].tolist()
-        if any(q[i][0] <= 0.0 for i in cand):
-            return 0.0
-        cand.sort(key=lambda i: q[i][0] / -q[i][1] if q[i][1] < 0.0 else hi + q[i][0])
-    elif cand and C[cand[0], 0] <= 0.0:
-        return 0.0
-    best = None
-    for i in cand:
-        r = first_root(C[i], 0.0, hi if best is None else best, trunc[i], dtrunc[i])
-        if r is not None and (best is None or r < best):
-            best = r
-    return best
 
 
 class Stack:
@@ -411,9 +195,7 @@ class Stack:
         self.wn = np.sum(np.abs(self.W), axis=1)
         self.is_all = np.array([w.kind == "all" for w in watches])
         self.thr = np.concatenate([w.slack if w.kind == "all" else np.zeros(len(w.rows)) for w in watches])[sel]
-        self.starts = np.array([a for a, _ in self.spans])
-        self.thr_l, self.slack_l = self.thr.tolist(), self.slack.tolist()  # for the per-watch decisions
-        self.is_all_l = self.is_all.tolist()
+        self.spans_a = np.array(self.spans, dtype=np.int64)  # for events.scan
 
     def theta(self, watches: list[Watch]) -> np.ndarray | None:
         """The thresholds of the stacked rows, read from the watches now."""
@@ -430,17 +212,25 @@ def _poly(V: np.ndarray, s: float) -> np.ndarray:
     return (s ** _POW) @ V
 
 
-def _samples(out: Advance, grid: np.ndarray, t0: float, t1: float, V: np.ndarray) -> None:
-    """Grid samples in [t0, t1) from the scan interval's polynomial."""
-    i0, i1 = np.searchsorted(grid, (t0, t1), side="left").tolist()
-    if i1 > i0:
-        # powers s^j by repeated multiplication (one accumulate beats a power per entry)
-        S = np.empty((i1 - i0, K + 1))
-        S[:, 0] = 1.0
-        S[:, 1:] = (grid[i0:i1] - t0)[:, None]
-        np.multiply.accumulate(S, axis=1, out=S)
-        out.sample_t.append(grid[i0:i1])
-        out.sample_z.append(S @ V)
+class _NoRows(dict):
+    """N -> the empty row arrays of a flow with no watches."""
+
+    def __missing__(self, n: int) -> tuple:
+        got = self[n] = (np.zeros((0, n)), np.zeros(0), np.zeros(0), np.zeros((0, 2), dtype=np.int64),
+                         np.zeros(0, dtype=bool), np.zeros(0), np.zeros(0))
+        return got
+
+
+_NO_ROWS = _NoRows()
+
+
+def compile_now() -> None:
+    """Compile (or load from numba's cache) the flow and its event search: before forking workers
+    that would each do it."""
+    flow = AffineFlow(np.array([[0.0, 1.0], [0.0, 0.0]]))
+    row = Row("x <= 0", lambda z: z[0], np.array([1.0, 0.0]))
+    watch = Watch("all", [row], 1.0, np.zeros(1), ("guard", 0), slack=np.full(1, 1e-9))
+    flow.advance(0.0, np.array([1.0, -1.0]), 2.0, [watch], np.arange(3) * 0.5)
 
 
 class IvpFlow:

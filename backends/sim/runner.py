@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from collections.abc import Generator
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,24 +22,10 @@ import numpy as np
 from hybridc import diagnostics as D
 from hybridc.backends.sim import codes as C
 from hybridc.backends.sim.choices import INTEGRATORS, SEMANTICS
-from hybridc.backends.sim.engine import Advance, AffineFlow, IvpFlow, Stack, Watch
+from hybridc.backends.sim.engine import AffineFlow, IvpFlow, Stack, Watch
 from hybridc.backends.sim.inputs import InputPlan
 from hybridc.backends.sim.model import Row, SimLocation, SimModel, SimTransition
 from hybridc.backends.sim.trace import Event, Piece, Trace
-
-
-@dataclass
-class FlowRequest:
-    """A stretch of exact flow a run needs: AffineFlow.advance's arguments (theta: the watches'
-    thresholds now, since watches are shared by the runs of a model and the next run resets them)."""
-
-    flow: AffineFlow
-    t: float
-    z: np.ndarray
-    t_stop: float
-    watches: list[Watch]
-    stacked: Stack | None
-    theta: np.ndarray | None
 
 
 @dataclass
@@ -250,23 +235,7 @@ class Run:
 
     # ------------------------------------------------------------------ main loop
     def go(self, z: np.ndarray, loc: int) -> Trace:
-        """The whole run: `steps`, with each exact flow advanced here."""
-        gen = self.steps(z, loc)
-        try:
-            req = next(gen)
-            while True:
-                try:
-                    got = req.flow.advance(req.t, req.z, req.t_stop, req.watches, self.grid, req.stacked, req.theta)
-                except (ZeroDivisionError, OverflowError, ValueError, FloatingPointError) as exc:
-                    got = exc
-                req = gen.send(got)
-        except StopIteration as stop:
-            return stop.value
-
-    def steps(self, z: np.ndarray, loc: int) -> Generator[FlowRequest, Advance | Exception, Trace]:
-        """The run as a generator: it yields a FlowRequest for every stretch of exact flow and takes
-        back its Advance (or the exception it raised), so that a batch can advance the flows of many
-        runs together (batch.py); it returns the Trace."""
+        """The whole run, from state z in location loc."""
         m, s, plan = self.model, self.s, self.plan
         n = m.n
         t = 0.0
@@ -335,10 +304,7 @@ class Run:
             self.integrators[L.display] = flow.integrator
             try:
                 if isinstance(flow, AffineFlow):
-                    adv = yield FlowRequest(flow, t, z, t_stop, watches, stacked,
-                                            stacked.theta(watches) if stacked is not None else None)
-                    if isinstance(adv, Exception):
-                        raise adv
+                    adv = flow.advance(t, z, t_stop, watches, self.grid, stacked)
                 else:
                     adv = flow.advance(t, z, t_stop, watches, self.grid)
             except (ZeroDivisionError, OverflowError, ValueError, FloatingPointError) as exc:

@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from hybridc.api import loads
@@ -13,15 +13,14 @@ from hybridc.backends.sim.engine import AffineFlow
 from hybridc.backends.sim.events import (
     _UNSURE,
     K,
-    _first_root_quadratic,
-    _shift_short,
+    degree_len,
     first_all,
     first_root,
+    first_root_quadratic,
     horner,
     lower_bounds_and_tails,
     scaled_lower_bound,
     shift,
-    trim,
 )
 
 
@@ -29,6 +28,12 @@ def _poly(coeffs):
     c = np.zeros(K + 1)
     c[:len(coeffs)] = coeffs
     return c
+
+
+def _at(c, s: float) -> float:
+    """p(s) by the compiled Horner evaluation the searches use."""
+    c = np.asarray(c, dtype=float)
+    return horner(c, len(c), s)
 
 
 def test_first_root_of_a_transversal_crossing_is_accurate():
@@ -70,23 +75,27 @@ def test_first_root_is_accurate_on_long_and_short_intervals(root, slope, curve):
     # a decreasing crossing anywhere in a scan interval: the root to 1e-14 s (plus rounding), p <= 0 there
     hi = 2 * root
     c = _poly([-slope * root - curve * root ** 2, slope, curve])
-    if any(horner(c.tolist(), s) <= 0.0 for s in np.linspace(0.0, 0.999 * root, 50)) or horner(c.tolist(), hi) > 0:
+    if any(_at(c, s) <= 0.0 for s in np.linspace(0.0, 0.999 * root, 50)) or _at(c, hi) > 0:
         return  # not a first crossing at `root` (the parabola turns first)
     r = first_root(c, 0.0, hi, 0.0, 0.0)
     assert r == pytest.approx(root, abs=3e-14)  # XTOL + 4 eps r, and rounding
-    assert horner(c.tolist(), r) <= 0.0
+    assert _at(c, r) <= 0.0
 
 
 @pytest.mark.parametrize("a", [1e-13, 0.37, 5.0])
 def test_shift_reexpands_the_polynomial_exactly(a):
     rng = np.random.default_rng(3)
     c = rng.normal(size=K + 1) / np.array([math.factorial(j) for j in range(K + 1)])
-    q = shift(c, a)
+    q = np.empty(K + 1)
+    shift(c, K + 1, a, q)
     for s in (0.0, 0.1, 0.4):
-        assert horner(q.tolist(), s) == pytest.approx(horner(c.tolist(), a + s), rel=1e-13, abs=1e-13)
-    low = [0.5, -1.0, 0.25, 0.0]  # a low-degree row: trimmed, and shifted in plain floats
-    assert trim(low) == [0.5, -1.0, 0.25]
-    assert _shift_short(trim(low), a) == pytest.approx([horner(low, a), -1.0 + 0.5 * a, 0.25], rel=1e-14, abs=1e-15)
+        assert _at(q, s) == pytest.approx(_at(c, a + s), rel=1e-13, abs=1e-13)
+    low = np.array([0.5, -1.0, 0.25, 0.0])  # a low-degree row: its degree is what is searched
+    assert degree_len(low) == 3
+    q3 = np.full(4, np.nan)
+    shift(low, 3, a, q3)
+    assert q3[:3] == pytest.approx([_at(low, a), -1.0 + 0.5 * a, 0.25], rel=1e-14, abs=1e-15)
+    assert np.isnan(q3[3])  # only the first n coefficients are written
 
 
 def test_first_root_of_a_low_degree_row_matches_the_closed_form():
@@ -103,16 +112,16 @@ def test_a_parabola_is_solved_in_closed_form_and_agrees_with_the_search():
              ([1.0, 1.0, -1.0], 0.0, 3.0),           # opening downwards: the larger root
              ([2.0, -0.5], 0.0, 10.0)]                # a line
     for cl, lo, hi in cases:
-        got = _first_root_quadratic(cl, lo, hi)
+        got = first_root_quadratic(cl, lo, hi)
         assert got is not _UNSURE and got is not None
         assert got == pytest.approx(first_root(_poly(cl), lo, hi, 1e-300, 1e-300), abs=1e-13)
-        assert horner(cl, got) <= 0.0 < horner(cl, got - 1e-12)
+        assert _at(cl, got) <= 0.0 < _at(cl, got - 1e-12)
 
 
 @given(st.floats(-2.0, 2.0), st.floats(-5.0, 5.0), st.floats(-5.0, 5.0), st.floats(0.0, 0.5), st.floats(0.6, 3.0))
 def test_the_closed_form_never_misses_a_root_the_search_finds(c0, c1, c2, lo, hi):
     cl = [c0, c1, c2]
-    if not horner(cl, lo) > 1e-6:
+    if not _at(cl, lo) > 1e-6:
         return  # first_root starts where the row is positive (and the reference search needs a
         # row clear of its tail bound, or it subdivides the whole interval down to T_MIN)
     got = first_root(_poly(cl), lo, hi, 0.0, 0.0)
@@ -121,14 +130,14 @@ def test_the_closed_form_never_misses_a_root_the_search_finds(c0, c1, c2, lo, hi
         assert got is None
     else:  # both to well within the simulator's 1e-9 s (the search resolves to T_MIN = 1e-11 s)
         assert got == pytest.approx(ref, abs=1e-10)
-        assert horner(cl, got) <= 0.0
+        assert _at(cl, got) <= 0.0
 
 
 def test_a_dip_shallower_than_the_margin_is_left_to_the_search():
     # the vertex value 1e-15 above 0: too close to call from values, so the general search decides
-    assert _first_root_quadratic([0.25 + 1e-15, -1.0, 1.0], 0.0, 1.0) is _UNSURE
-    assert _first_root_quadratic([0.25 + 1e-6, -1.0, 1.0], 0.0, 1.0) is None  # clearly above 0
-    assert _first_root_quadratic([0.25 - 1e-6, -1.0, 1.0], 0.0, 1.0) == pytest.approx(0.5 - 1e-3, abs=1e-12)
+    assert first_root_quadratic([0.25 + 1e-15, -1.0, 1.0], 0.0, 1.0) is _UNSURE
+    assert first_root_quadratic([0.25 + 1e-6, -1.0, 1.0], 0.0, 1.0) is None  # clearly above 0
+    assert first_root_quadratic([0.25 - 1e-6, -1.0, 1.0], 0.0, 1.0) == pytest.approx(0.5 - 1e-3, abs=1e-12)
 
 
 def test_lower_bounds_and_their_rescaled_form_bound_the_polynomial():
@@ -138,7 +147,7 @@ def test_lower_bounds_and_their_rescaled_form_bound_the_polynomial():
     lb, cubic = lower_bounds_and_tails(C, h, np.full(6, 1e-15))
     for d in (h, 1.0, 0.05):
         for q, lb_h, cu in zip(C.tolist(), lb.tolist(), cubic.tolist(), strict=True):
-            low = min(horner(q, s) for s in np.linspace(0.0, d, 201))
+            low = min(_at(q, s) for s in np.linspace(0.0, d, 201))
             assert low >= lb_h  # the bound on [0, h] holds on any [0, d] inside it
             assert low >= scaled_lower_bound(q[0], q[1], q[2], d, (d / h) ** 3 * cu, 1e-15)
 
@@ -236,3 +245,54 @@ def test_the_earliest_watch_fires_whatever_the_order_of_the_search():
         t, (k,) = first(order)
         assert order[k] == 0.9  # x falls from 1: x <= 0.9 first
         assert flow.state_at(z0, t)[0] == pytest.approx(0.9, abs=1e-12)
+
+
+def _dip(a: float, c: float, d: float, e: float) -> list[float]:
+    """a (s - c)^2 - d + e s^3: a dip about d deep around s = c (a shallow one is easy to miss)."""
+    return [a * c * c - d, -2.0 * a * c, a, e]
+
+
+_ROW = st.one_of(st.lists(st.floats(-3.0, 3.0, allow_subnormal=False), min_size=1, max_size=5),
+                 st.builds(_dip, st.floats(0.1, 3.0), st.floats(0.0, 4.0), st.floats(1e-8, 0.1), st.floats(-0.1, 0.1)))
+_WATCH = st.tuples(st.booleans(), st.lists(_ROW, min_size=1, max_size=3))
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(_WATCH, min_size=1, max_size=3), st.floats(0.1, 4.0))
+def test_scan_fires_no_later_than_the_true_first_firing_and_every_hit_holds(watches, h):
+    # the compiled scan against a reference: each row's value at a grid and at every root and
+    # critical point of every row (where a dip is deepest, and where a conjunction can start), so no
+    # watch that truly fires (by more than 1e-13) can be missed by the reference; the scan must not
+    # fire later, and every watch it reports must hold there
+    from hybridc.backends.sim.events import scan
+
+    rows, spans, is_all = [], [], []
+    for kind_all, polys in watches:
+        spans.append((len(rows), len(rows) + len(polys)))
+        is_all.append(kind_all)
+        rows += [_poly(p) for p in polys]
+    C, n = np.array(rows), len(rows)
+    zero = np.zeros(n)
+    lb, cubic = lower_bounds_and_tails(C, h, zero)
+    best, hits = scan(np.array(spans, dtype=np.int64), np.array(is_all), zero, zero, C, lb, h, zero, zero, cubic)
+
+    points = set(np.linspace(0.0, h, 401).tolist())
+    for c in C:
+        p = np.polynomial.Polynomial(c).trim(tol=1e-100)  # (a reference: only where to look)
+        for r in np.concatenate([p.roots(), p.deriv().roots()]) if p.degree() > 0 else []:
+            if abs(r.imag) < 1e-9 and 0.0 <= r.real <= h:
+                points.update(x for x in (r.real, r.real + 1e-12, r.real - 1e-12) if 0.0 <= x <= h)
+
+    def fires(k, s, tol):
+        vals = [_at(C[i], s) for i in range(*spans[k])]
+        return all(v <= tol for v in vals) if is_all[k] else any(v <= tol for v in vals)
+
+    truly = [s for s in sorted(points) if any(fires(k, s, -1e-13) for k in range(len(spans)))]
+    if truly:
+        assert best <= truly[0] + 1e-10
+    if math.isinf(best):
+        assert not truly and len(hits) == 0
+        return
+    assert 0.0 <= best <= h and len(hits) > 0
+    for k in hits.tolist():
+        assert fires(k, best, 1e-9)
