@@ -124,6 +124,15 @@ def test_check_in_a_subprocess(tmp_path):
     assert "ok (1 automata, 2 locations, 2 transitions)" in proc.stdout
 
 
+def test_light_commands_do_not_load_the_heavy_libraries(tmp_path):
+    # scipy, numba and the rest cost tenths of a second each at startup: only what needs them loads them
+    path = _write(tmp_path, BALL)
+    probe = ("import sys\nfrom hybridc import cli\nrc = cli.main(['check', sys.argv[1]])\n"
+             "print(rc, sorted(m for m in ('scipy', 'numba', 'matplotlib', 'sklearn', 'highspy') if m in sys.modules))")
+    proc = subprocess.run([sys.executable, "-c", probe, str(path)], capture_output=True, text=True, timeout=120)
+    assert proc.stdout.splitlines()[-1] == "0 []", proc.stdout + proc.stderr
+
+
 def test_check_several_files(capsys, tmp_path):
     a, b = _write(tmp_path, BALL, "a.ha"), _write(tmp_path, PLATOON, "b.ha")
     rc, out, _ = _run(capsys, "check", a, b)

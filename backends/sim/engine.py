@@ -25,8 +25,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from hybridc.backends.sim.events import K, flow_scan
 from hybridc.backends.sim.model import Row
+
+K = 20  # the degree of the Taylor polynomials of the flow (events.py takes it from the arrays)
 
 
 @dataclass
@@ -70,6 +71,10 @@ class AffineFlow:
 
     def __init__(self, M: np.ndarray):
         from scipy.linalg import expm, matrix_balance  # here: scipy costs 0.4 s of every hybridc command
+
+        from hybridc.backends.sim.events import flow_scan  # and numba 0.1-0.3 s
+
+        self._flow_scan = flow_scan
 
         self.M = M
         # Norms are taken in balanced coordinates B = D^-1 M D (scipy's matrix_balance), where the
@@ -126,7 +131,7 @@ class AffineFlow:
             spans, is_all, thr, slack = st.spans_a, st.is_all, st.thr, st.slack
         else:
             WP, wn, sth, spans, is_all, thr, slack = _NO_ROWS[self.M.shape[0]]
-        t, z, hits, i0, ns, Zs = flow_scan(float(t0), z0, float(t_stop), self.h, self.phi, self.P, WP, wn, sth,
+        t, z, hits, i0, ns, Zs = self._flow_scan(float(t0), z0, float(t_stop), self.h, self.phi, self.P, WP, wn, sth,
                                           self.dinv, self.tail_norm, self.norm, spans, is_all, thr, slack, grid)
         out = Advance(t, z, hits.tolist())
         if ns:

@@ -2,8 +2,9 @@
 
 Along z(t) = e^{Mt} z0 every affine constraint g(t) = w . z(t) is an exponential
 polynomial.  On a scan interval [0, h] the simulator represents it by its Taylor polynomial
-of degree K = 20, sum_j c_j s^j with c_j = w . M^j z0 / j!, plus a rigorous bound on the
-truncated tail (engine._tail_factors; in balanced coordinates B = D^-1 M D):
+of degree K (engine.K = 20; here the coefficient arrays' length says it), sum_j c_j s^j with
+c_j = w . M^j z0 / j!, plus a rigorous bound on the truncated tail (`_tail_factors`; in
+balanced coordinates B = D^-1 M D):
 
     |g(s) - sum_{j<=K} c_j s^j| <= ||w D||_1 ||D^-1 z0||_inf ||B^(K+1)|| h^(K+1) / (K+1)! / (1 - ||B|| h / (K+2)),
 
@@ -49,7 +50,6 @@ import math
 import numpy as np
 from numba import njit
 
-K = 20
 T_MIN = 1e-11   # the time resolution of subdivision
 XTOL = 1e-14    # tolerance on a root (s)
 _RTOL = 4 * np.finfo(float).eps
@@ -436,7 +436,7 @@ def scan(spans, is_all, thr, slack, C, lb, h: float, trunc, dtrunc, cubic):
 
 
 @_jit
-def _tail_factors(h: float, tail_norm: float, norm: float):
+def _tail_factors(h: float, tail_norm: float, norm: float, K: int):
     """Tail factors on [0, h]: |remainder| <= factor * ||w D||_1 ||D^-1 z||_inf, for the value and
     its derivative (tail_norm = ||B^(K+1)|| / (K+1)!, norm = ||B||, B = D^-1 M D):
 
@@ -452,6 +452,7 @@ def _tail_factors(h: float, tail_norm: float, norm: float):
 @_jit
 def _horner_rows(V, s: float, out) -> None:
     """out = sum_j V[j] s^j (a state on the scan interval's polynomial)."""
+    K = V.shape[0] - 1
     out[:] = V[K]
     for j in range(K - 1, -1, -1):
         for n in range(out.shape[0]):
@@ -468,6 +469,7 @@ def flow_scan(t0, z0, t_stop, h_full, phi, P, WP, wn, sth, dinv, tail_norm, norm
     from the state's polynomial V (K+1 x N, z(t + s) = sum_j V_j s^j); then e^{M h} z for a whole
     step, the polynomial for a shorter one."""
     N = z0.shape[0]
+    K = P.shape[0] - 1  # the polynomials' degree
     rows = wn.shape[0]
     i_first = np.searchsorted(grid, t0)
     cap = max(0, np.searchsorted(grid, t_stop, side="right") - i_first + 2)
@@ -479,7 +481,7 @@ def flow_scan(t0, z0, t_stop, h_full, phi, P, WP, wn, sth, dinv, tail_norm, norm
     trunc, dtrunc = np.empty(rows), np.empty(rows)
     V = np.empty((K + 1, N))
     g_end = grid[-1] if grid.shape[0] else -math.inf
-    f_full, df_full = _tail_factors(h_full, tail_norm, norm) if math.isfinite(h_full) else (0.0, 0.0)
+    f_full, df_full = _tail_factors(h_full, tail_norm, norm, K) if math.isfinite(h_full) else (0.0, 0.0)
     no_hits = np.empty(0, dtype=np.int64)
     while t < t_stop:
         h = min(h_full, t_stop - t)
@@ -490,7 +492,7 @@ def flow_scan(t0, z0, t_stop, h_full, phi, P, WP, wn, sth, dinv, tail_norm, norm
                 for n in range(N):
                     acc += WP[r, n] * z[n]
                 C[r // (K + 1), r % (K + 1)] = acc
-            f, df = (f_full, df_full) if h == h_full else _tail_factors(h, tail_norm, norm)
+            f, df = (f_full, df_full) if h == h_full else _tail_factors(h, tail_norm, norm, K)
             zn = 0.0  # ||D^-1 z||_inf
             for n in range(N):
                 zn = max(zn, abs(z[n] * dinv[n]))

@@ -9,10 +9,9 @@ from hypothesis import strategies as st
 
 from hybridc.api import loads
 from hybridc.backends.sim import simulate
-from hybridc.backends.sim.engine import AffineFlow
+from hybridc.backends.sim.engine import AffineFlow, K
 from hybridc.backends.sim.events import (
     _UNSURE,
-    K,
     degree_len,
     first_all,
     first_root,
