@@ -303,7 +303,8 @@ def all_rows(C, lo: float, hi: float, trunc, dtrunc, slack, first_by) -> float:
     A row holds where p_i <= slack_i and is waited for until p_i <= 0.  Before the latest
     first root of the rows that do not hold yet, that row is still positive, so nothing
     earlier can satisfy the conjunction; from there, check and repeat.  Rows are searched in
-    the order of decreasing `first_by` (any order gives the same result; a good one sooner)."""
+    the order of decreasing `first_by` (a good order gives the result sooner; the order matters
+    only for a row that touches (0, slack] without reaching 0: docs/simulator.md, Tolerances)."""
     rows = C.shape[0]
     s = lo
     unsat = np.empty(rows, dtype=np.int64)
