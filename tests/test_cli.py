@@ -337,7 +337,6 @@ def test_graph_svg(capsys, tmp_path):
 # ------------------------------------------------------------------ compile
 
 def test_compile_spaceex(capsys, tmp_path):
-    pytest.importorskip("hybridc.backends.spaceex.export")
     out_dir = tmp_path / "out"
     rc, out, err = _run(capsys, "compile", _write(tmp_path, BALL), "--backend", "spaceex", "-o", out_dir)
     assert rc == 0, err
@@ -349,7 +348,6 @@ def test_compile_spaceex(capsys, tmp_path):
 
 
 def test_compile_flattened_network(capsys, tmp_path):
-    pytest.importorskip("hybridc.backends.spaceex.export")
     out_dir = tmp_path / "out"
     rc, out, err = _run(capsys, "compile", _write(tmp_path, PLATOON), "--flatten", "-o", out_dir)  # default backend
     assert rc == 0, err
@@ -505,7 +503,6 @@ SPACEEX_XML = """\
 
 
 def test_import_then_check(capsys, tmp_path):
-    pytest.importorskip("hybridc.backends.spaceex.importer")
     xml = _write(tmp_path, SPACEEX_XML, "ball.xml")
     out_file = tmp_path / "ball.ha"
     rc, out, err = _run(capsys, "import", xml, "-o", out_file)
