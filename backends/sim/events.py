@@ -479,8 +479,10 @@ def flow_scan(t0, z0, t_stop, h_full, phi, P, WP, wn, sth, dinv, tail_norm, norm
     z = z0.copy()
     t = t0
     C = np.empty((rows, K + 1))
+    c_flat = C.reshape(rows * (K + 1))
     trunc, dtrunc = np.empty(rows), np.empty(rows)
     V = np.empty((K + 1, N))
+    v_flat, P_flat = V.reshape((K + 1) * N), P.reshape(((K + 1) * N, N))
     g_end = grid[-1] if grid.shape[0] else -math.inf
     f_full, df_full = _tail_factors(h_full, tail_norm, norm, K) if math.isfinite(h_full) else (0.0, 0.0)
     no_hits = np.empty(0, dtype=np.int64)
@@ -488,11 +490,7 @@ def flow_scan(t0, z0, t_stop, h_full, phi, P, WP, wn, sth, dinv, tail_norm, norm
         h = min(h_full, t_stop - t)
         best, hits = math.inf, no_hits
         if rows:
-            for r in range(rows * (K + 1)):
-                acc = 0.0
-                for n in range(N):
-                    acc += WP[r, n] * z[n]
-                C[r // (K + 1), r % (K + 1)] = acc
+            _matvec(WP, z, c_flat)
             f, df = (f_full, df_full) if h == h_full else _tail_factors(h, tail_norm, norm, K)
             zn = 0.0  # ||D^-1 z||_inf
             for n in range(N):
@@ -502,44 +500,36 @@ def flow_scan(t0, z0, t_stop, h_full, phi, P, WP, wn, sth, dinv, tail_norm, norm
                 trunc[i], dtrunc[i] = wn[i] * (zn * f), wn[i] * (zn * df)
             lb, cubic = lower_bounds_and_tails(C, h, trunc)
             best, hits = scan(spans, is_all, thr, slack, C, lb, h, trunc, dtrunc, cubic)
-        end = best if hits.shape[0] else h
-        have_v = hits.shape[0] > 0 or g_end >= t
-        if have_v:
-            for j in range(K + 1):
-                for a in range(N):
-                    acc = 0.0
-                    for b in range(N):
-                        acc += P[j, a, b] * z[b]
-                    V[j, a] = acc
-            i0, i1 = np.searchsorted(grid, t), np.searchsorted(grid, t + end)
+        hit = hits.shape[0] > 0
+        samples = g_end >= t
+        if hit or samples or h != h_full:  # the state's polynomial on this interval is needed
+            _matvec(P_flat, z, v_flat)
+        if samples:
+            i0, i1 = np.searchsorted(grid, t), np.searchsorted(grid, t + (best if hit else h))
             for i in range(i0, i1):
                 _horner_rows(V, grid[i] - t, Zs[ns])
                 ns += 1
-        if hits.shape[0]:
-            zb = np.empty(N)
-            _horner_rows(V, best, zb)
-            return t + best, zb, hits, i_first, ns, Zs
+        z_next = np.empty(N)
+        if hit:
+            _horner_rows(V, best, z_next)
+            return t + best, z_next, hits, i_first, ns, Zs
         if h == h_full:
-            zn_ = np.empty(N)
-            for a in range(N):
-                acc = 0.0
-                for b in range(N):
-                    acc += phi[a, b] * z[b]
-                zn_[a] = acc
-            z = zn_
+            _matvec(phi, z, z_next)
         else:
-            if not have_v:
-                for j in range(K + 1):
-                    for a in range(N):
-                        acc = 0.0
-                        for b in range(N):
-                            acc += P[j, a, b] * z[b]
-                        V[j, a] = acc
-            zh = np.empty(N)
-            _horner_rows(V, h, zh)
-            z = zh
+            _horner_rows(V, h, z_next)
+        z = z_next
         t = t + h if h < t_stop - t else t_stop
     return t_stop, z, no_hits, i_first, ns, Zs
+
+
+@_jit
+def _matvec(A, x, out) -> None:
+    """out = A x (a few rows of a few columns: loops beat a BLAS call here)."""
+    for r in range(A.shape[0]):
+        acc = 0.0
+        for n in range(x.shape[0]):
+            acc += A[r, n] * x[n]
+        out[r] = acc
 
 
 # --- Python entry points ---------------------------------------------------------------------
