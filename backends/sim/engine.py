@@ -20,6 +20,7 @@ p_i <= 0 (an invariant is left, a guard stops holding).
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -121,16 +122,16 @@ class AffineFlow:
         return got[1], got[2]
 
     def advance(self, t0: float, z0: np.ndarray, t_stop: float, watches: list[Watch],
-                grid: np.ndarray, stacked: Stack | None = None, theta: np.ndarray | None = None) -> Advance:
-        """Flow from (t0, z0) to the first watched event or t_stop.  `theta`: the watches' thresholds
-        (default: read from the watches now)."""
+                grid: np.ndarray, stacked: Stack | None = None) -> Advance:
+        """Flow from (t0, z0) to the first watched event or t_stop (the watches' thresholds as they
+        are now)."""
         st = stacked or Stack(watches)
         if st.W is not None:
             WP, wn = self._rows(st)
-            sth = st.sig * (st.theta(watches) if theta is None else theta)
+            sth = st.sig * st.theta(watches)
             spans, is_all, thr, slack = st.spans_a, st.is_all, st.thr, st.slack
         else:
-            WP, wn, sth, spans, is_all, thr, slack = _NO_ROWS[self.M.shape[0]]
+            WP, wn, sth, spans, is_all, thr, slack = _no_rows(self.M.shape[0])
         t, z, hits, i0, ns, Zs = self._flow_scan(float(t0), z0, float(t_stop), self.h, self.phi, self.P, WP, wn, sth,
                                           self.dinv, self.tail_norm, self.norm, spans, is_all, thr, slack, grid)
         out = Advance(t, z, hits.tolist())
@@ -172,7 +173,7 @@ class Stack:
     """The rows of some watches stacked into one matrix (reusable while the watches are)."""
 
     def __init__(self, watches: list[Watch]):
-        self.W = self.sig = self.slack = self.wn = self.keep = None
+        self.W = self.sig = self.slack = self.keep = None
         self.spans: list[tuple[int, int]] = []
         if not watches:
             return
@@ -197,7 +198,6 @@ class Stack:
         self.W = np.vstack([w.W for w in watches])[sel]
         self.sig = np.concatenate([np.full(len(w.rows), w.sigma) for w in watches])[sel]
         self.slack = np.concatenate([w.slack for w in watches])[sel]
-        self.wn = np.sum(np.abs(self.W), axis=1)
         self.is_all = np.array([w.kind == "all" for w in watches])
         self.thr = np.concatenate([w.slack if w.kind == "all" else np.zeros(len(w.rows)) for w in watches])[sel]
         self.spans_a = np.array(self.spans, dtype=np.int64)  # for events.scan
@@ -217,16 +217,11 @@ def _poly(V: np.ndarray, s: float) -> np.ndarray:
     return (s ** _POW) @ V
 
 
-class _NoRows(dict):
-    """N -> the empty row arrays of a flow with no watches."""
-
-    def __missing__(self, n: int) -> tuple:
-        got = self[n] = (np.zeros((0, n)), np.zeros(0), np.zeros(0), np.zeros((0, 2), dtype=np.int64),
-                         np.zeros(0, dtype=bool), np.zeros(0), np.zeros(0))
-        return got
-
-
-_NO_ROWS = _NoRows()
+@functools.cache
+def _no_rows(n: int) -> tuple:
+    """The (empty) row arrays of a flow with no watches, in a state of n components."""
+    return (np.zeros((0, n)), np.zeros(0), np.zeros(0), np.zeros((0, 2), dtype=np.int64), np.zeros(0, dtype=bool),
+            np.zeros(0), np.zeros(0))
 
 
 def compile_now() -> None:
